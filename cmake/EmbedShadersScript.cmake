@@ -1,0 +1,10 @@
+# Run by haze_embed_shaders: writes each input file as a raw string literal.
+set(body "// Generated from shaders/*.glsl by cmake/EmbedShadersScript.cmake. Do not edit.\n#include <stdexcept>\n#include <string>\n#include <string_view>\nnamespace haze {\nstd::string_view shaderSource(std::string_view name) {\n")
+string(REPLACE "|" ";" inputs "${INPUTS}")
+foreach(input ${inputs})
+  get_filename_component(name ${input} NAME)
+  file(READ ${input} text)
+  string(APPEND body "  if (name == \"${name}\") return R\"haze_glsl(${text})haze_glsl\";\n")
+endforeach()
+string(APPEND body "  throw std::logic_error(\"no embedded shader named \" + std::string(name));\n}\n}  // namespace haze\n")
+file(WRITE ${OUTPUT} "${body}")

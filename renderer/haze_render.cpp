@@ -1,0 +1,103 @@
+// haze-render: renders one scene file locally to PNG or EXR, no server.
+// Exit codes: 0 rendered; 1 no GPU/GL or an internal failure; 2 bad usage, scene or volume.
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "egl_context.h"
+#include "error.h"
+#include "renderer.h"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: haze-render SCENE.json -o OUT.png|OUT.exr [--stats]\n"
+    "  The output format follows the extension of OUT. --stats prints one JSON object\n"
+    "  (method, passes with milliseconds, map parameters, image size) to standard output.\n";
+
+double msSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::filesystem::path scenePath, outPath;
+  bool stats = false;
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "-o" && i + 1 < argc) outPath = argv[++i];
+    else if (arg == "--stats") stats = true;
+    else if (arg == "-h" || arg == "--help") { std::cout << kUsage; return 0; }
+    else if (!arg.empty() && arg[0] != '-' && scenePath.empty()) scenePath = arg;
+    else { std::cerr << "haze-render: unexpected argument '" << arg << "'\n" << kUsage; return 2; }
+  }
+  if (scenePath.empty() || outPath.empty()) { std::cerr << kUsage; return 2; }
+  std::string extension = outPath.extension().string();
+  if (extension != ".png" && extension != ".exr") {
+    std::cerr << "haze-render: " << outPath.string() << ": the output must end in .png or .exr\n";
+    return 2;
+  }
+
+  try {
+    std::ifstream in(scenePath);
+    if (!in) throw haze::Error(haze::ErrorCode::NotFound, scenePath.string(), "cannot open the scene file");
+    std::stringstream text;
+    text << in.rdbuf();
+    haze::Scene scene = haze::parseSceneText(text.str());
+    scene.output.format = extension.substr(1);
+    std::filesystem::path volumePath = scene.volume;
+    if (volumePath.is_relative()) volumePath = scenePath.parent_path() / volumePath;
+
+    auto start = std::chrono::steady_clock::now();
+    haze::Volume volume = haze::loadVolume(volumePath, scene.grid);
+    double loadMs = msSince(start);
+    for (const auto& warning : volume.warnings) std::cerr << "haze-render: warning: " << warning << "\n";
+
+    haze::EglContext context;
+    haze::Renderer renderer;
+    haze::PassTimes times;
+    times.add("load", loadMs);
+    start = std::chrono::steady_clock::now();
+    haze::GpuVolume gpuVolume = renderer.upload(volume);
+    times.add("upload", msSince(start));
+    haze::Image image = renderer.renderScene(gpuVolume, scene, times);
+    start = std::chrono::steady_clock::now();
+    haze::writeFile(outPath, scene.output.format == "png"
+                                 ? haze::encodePng(image, scene.output.exposure, scene.output.transparent)
+                                 : haze::encodeExr(image, scene.output.half));
+    times.add("encode", msSince(start));
+
+    if (stats) {
+      nlohmann::ordered_json passes;
+      for (const auto& [name, ms] : times.ms) passes[name] = std::round(ms * 1000) / 1000;
+      const haze::Quality& q = scene.quality;
+      nlohmann::ordered_json out = {
+          {"method", haze::methodName(scene.method)},
+          {"passes", passes},
+          {"total_ms", std::round(times.total() * 1000) / 1000},
+          {"quality", {{"preset", q.preset}, {"map_size", q.mapSize}, {"coefficients", q.coefficients},
+                       {"light_steps", q.lightSteps}, {"view_steps", q.viewSteps}}},
+          {"image", {{"width", image.width}, {"height", image.height}, {"format", scene.output.format}}},
+          {"volume", {{"grid", volume.gridName},
+                      {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},
+                      {"active_voxels", volume.activeVoxels}}},
+          {"gpu", {{"platform", context.info().platform}, {"renderer", context.info().renderer},
+                   {"version", context.info().version}}},
+      };
+      std::cout << out.dump() << "\n";
+    }
+    return 0;
+  } catch (const haze::Error& e) {
+    std::cerr << "haze-render: " << e.what() << "\n";
+    bool badInput = e.code() != haze::ErrorCode::GpuUnavailable && e.code() != haze::ErrorCode::Internal;
+    return badInput ? 2 : 1;
+  } catch (const std::exception& e) {
+    std::cerr << "haze-render: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}

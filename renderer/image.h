@@ -1,0 +1,25 @@
+// Linear RGBA float images and their PNG (8-bit sRGB) and EXR (linear) files.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace haze {
+
+struct Image {
+  int width = 0, height = 0;
+  std::vector<float> rgba;  // row 0 at the top; RGB premultiplied by A as the camera pass wrote it
+
+  float at(int x, int y, int channel) const { return rgba[(std::size_t(y) * width + x) * 4 + channel]; }
+};
+
+// PNG: sRGB of RGB * 2^exposure clamped to [0, 1]; straight alpha when `transparent`.
+std::vector<unsigned char> encodePng(const Image& image, double exposure, bool transparent);
+// EXR: linear premultiplied RGBA, 32-bit or half floats.
+std::vector<unsigned char> encodeExr(const Image& image, bool half);
+Image decodeExr(const std::filesystem::path& file);
+
+void writeFile(const std::filesystem::path& file, const std::vector<unsigned char>& bytes);
+
+}  // namespace haze

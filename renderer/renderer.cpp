@@ -1,0 +1,410 @@
+// Upload, light-map and camera passes; see renderer.h. Shader side: shaders/*.comp.
+#include "renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "error.h"
+
+namespace haze {
+namespace {
+
+constexpr int kMaxLights = Limits::kMaxLights;  // sampler arrays in camera.comp
+constexpr int kBlock = 8;                       // empty-space block edge, in voxels
+
+struct SolidGpu {
+  glm::vec4 a, b, albedo;
+};
+
+class Stopwatch {
+ public:
+  double ms() const {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+GLint location(GLuint program, const char* name) { return glGetUniformLocation(program, name); }
+void set(GLuint p, const char* n, int v) { glProgramUniform1i(p, location(p, n), v); }
+void set(GLuint p, const char* n, float v) { glProgramUniform1f(p, location(p, n), v); }
+void set(GLuint p, const char* n, glm::vec3 v) { glProgramUniform3fv(p, location(p, n), 1, glm::value_ptr(v)); }
+void set(GLuint p, const char* n, glm::ivec2 v) { glProgramUniform2iv(p, location(p, n), 1, glm::value_ptr(v)); }
+void set(GLuint p, const char* n, glm::ivec3 v) { glProgramUniform3iv(p, location(p, n), 1, glm::value_ptr(v)); }
+void set(GLuint p, const char* n, const glm::mat4& v) {
+  glProgramUniformMatrix4fv(p, location(p, n), 1, GL_FALSE, glm::value_ptr(v));
+}
+
+// The volume uniforms every pass shares (common.glsl).
+void setVolumeUniforms(GLuint program, const GpuVolume& volume, const Scene& scene) {
+  set(program, "voxelFromLocal", glm::mat4(volume.voxelFromLocal));
+  set(program, "volumeDims", glm::vec3(volume.dims));
+  set(program, "densityScale", float(scene.densityScale));
+  set(program, "volumeEmpty", volume.empty ? 1 : 0);
+  set(program, "sceneEpsilon", float(1e-5 * volume.diagonalWorld));
+  glBindTextureUnit(0, volume.density.name());
+  glBindTextureUnit(1, volume.blockMax.name());
+}
+
+Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume) {
+  std::vector<SolidGpu> solids;
+  for (const Solid& s : scene.solids) {
+    glm::dvec3 a = s.a - volume.originWorld;
+    glm::dvec3 b = s.type == SolidType::Box ? s.b - volume.originWorld : s.b;
+    solids.push_back({glm::vec4(glm::vec3(a), float(int(s.type))), glm::vec4(glm::vec3(b), float(s.radius)),
+                      glm::vec4(glm::vec3(s.albedo), 0)});
+  }
+  if (solids.empty()) solids.push_back({});  // zero-sized buffers cannot be bound
+  return createBuffer(GLsizeiptr(solids.size() * sizeof(SolidGpu)), solids.data());
+}
+
+// The light's own parameters in the local frame; the map projection is filled by fitProjection.
+LightGpu lightBasics(const Light& light, const GpuVolume& volume) {
+  LightGpu g{};
+  g.radiance = glm::vec4(glm::vec3(light.color * light.intensity), float(int(light.type)));
+  double rMin = 0.5 * volume.minVoxelWorld;  // 1/r^2 is capped inside half a voxel of a point light
+  g.position = glm::vec4(glm::vec3(light.position - volume.originWorld), float(rMin * rMin));
+  g.direction = glm::vec4(glm::vec3(light.direction), float(std::cos(glm::radians(light.innerDeg))));
+  g.params = glm::vec4(float(std::cos(glm::radians(light.outerDeg))), 1, 0, 1);
+  return g;
+}
+
+// Rows: an orthonormal frame whose third axis is `axis`.
+glm::dmat3 frameAlong(glm::dvec3 axis) {
+  glm::dvec3 helper = std::abs(axis.y) < 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0);
+  glm::dvec3 x = glm::normalize(glm::cross(helper, axis));
+  glm::dvec3 y = glm::cross(axis, x);
+  return glm::transpose(glm::dmat3(x, y, axis));  // lightFromLocal rotation
+}
+
+// Fits the light's map to the medium box and the finite solids.
+void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, const Scene& scene) {
+  std::vector<glm::dvec3> points = volume.cornersLocal;
+  if (light.type == LightType::Directional) {
+    for (const Solid& s : scene.solids) {
+      if (s.type == SolidType::Plane) continue;
+      glm::dvec3 lo = s.type == SolidType::Box ? s.a : s.a - s.radius;
+      glm::dvec3 hi = s.type == SolidType::Box ? s.b : s.a + s.radius;
+      for (int i = 0; i < 8; ++i)
+        points.push_back(glm::dvec3(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z) -
+                         volume.originWorld);
+    }
+  }
+  if (points.empty()) points.push_back(glm::dvec3(0));
+
+  glm::dvec3 lightPos = light.position - volume.originWorld;
+  if (light.type == LightType::Directional) {
+    glm::dmat3 rotation = frameAlong(light.direction);
+    glm::dvec3 lo(INFINITY), hi(-INFINITY);
+    for (const auto& p : points) {
+      glm::dvec3 q = rotation * p;
+      lo = glm::min(lo, q);
+      hi = glm::max(hi, q);
+    }
+    glm::dvec2 span = glm::max(glm::dvec2(hi - lo), glm::dvec2(1e-6 * volume.diagonalWorld));
+    glm::dvec2 margin = span * (2.0 / scene.quality.mapSize);  // keeps the box a texel inside the edge
+    g.lightFromLocal = glm::mat4(glm::dmat4(rotation));
+    g.ortho = glm::vec4(glm::vec2(glm::dvec2(lo) - margin), glm::vec2(span + 2.0 * margin));
+    g.map.x = float(lo.z - 1e-3 * (hi.z - lo.z) - 1e-6 * volume.diagonalWorld);
+    g.params.z = 0;
+  } else {
+    // One frustum aimed at the box when it fits comfortably, else a cube around the light.
+    glm::dvec3 axis = -lightPos;
+    bool cube = glm::length(axis) < 1e-9 * volume.diagonalWorld;
+    double tanHalf = 0;
+    glm::dmat3 rotation(1.0);
+    if (!cube) {
+      rotation = frameAlong(glm::normalize(axis));
+      for (const auto& p : volume.cornersLocal) {
+        glm::dvec3 q = rotation * (p - lightPos);
+        if (q.z <= 0.2 * glm::length(q)) { cube = true; break; }
+        tanHalf = std::max({tanHalf, std::abs(q.x / q.z), std::abs(q.y / q.z)});
+      }
+      cube = cube || tanHalf > 2.5;
+    }
+    if (cube) {
+      rotation = glm::dmat3(1.0);
+      tanHalf = 1.0;
+    } else {
+      tanHalf = tanHalf * (1.0 + 4.0 / scene.quality.mapSize) + 1e-9;
+    }
+    g.lightFromLocal = glm::mat4(glm::dmat4(rotation) * glm::translate(glm::dmat4(1.0), -lightPos));
+    g.params.y = cube ? 6.0f : 1.0f;
+    g.params.z = 1;
+    g.params.w = float(tanHalf);
+  }
+  g.localFromLight = glm::inverse(g.lightFromLocal);
+  g.map.y = float(scene.quality.mapSize);
+  g.map.z = float(scene.quality.coefficients);
+}
+
+void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer) {
+  std::vector<LightGpu> data = lights;
+  if (data.empty()) data.push_back({});
+  buffer = createBuffer(GLsizeiptr(data.size() * sizeof(LightGpu)), data.data());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, buffer.name());
+}
+
+GLuint groups(int n, int size) { return GLuint((n + size - 1) / size); }
+
+}  // namespace
+
+double PassTimes::total() const {
+  double sum = 0;
+  for (const auto& [name, ms] : ms) sum += ms;
+  return sum;
+}
+
+std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int index) {
+  const Light& l = scene.lights.at(index);
+  std::string key = volumeKey + "|grid=" + scene.grid;
+  char buffer[512];
+  auto v3 = [](const glm::dvec3& v) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%.17g,%.17g,%.17g", v.x, v.y, v.z);
+    return std::string(b);
+  };
+  // Spot angles, colour and intensity are applied in the camera pass: not part of the map.
+  std::snprintf(buffer, sizeof buffer, "|light=%d|sigma=%.17g|map=%d,%d,%d", int(l.type), scene.densityScale,
+                scene.quality.mapSize, scene.quality.coefficients, scene.quality.lightSteps);
+  key += buffer;
+  key += l.type == LightType::Directional ? "|dir=" + v3(l.direction) : "|pos=" + v3(l.position);
+  for (const Solid& s : scene.solids) {
+    std::snprintf(buffer, sizeof buffer, "|solid=%d,%.17g", int(s.type), s.radius);
+    key += buffer + v3(s.a) + ";" + v3(s.b);
+  }
+  return key;
+}
+
+Renderer::Renderer() {
+  GLint units = 0;
+  glGetIntegerv(GL_MAX_COMPUTE_TEXTURE_IMAGE_UNITS, &units);
+  if (units < 2 + 2 * kMaxLights)
+    throw Error(ErrorCode::GpuUnavailable, "", "the GL implementation offers " + std::to_string(units) +
+                                                   " compute texture units; Haze needs " + std::to_string(2 + 2 * kMaxLights));
+  const std::string common = "#define BLOCK " + std::to_string(kBlock) + "\n#define MAX_LIGHTS " +
+                             std::to_string(kMaxLights) +
+                             "\n#define SHADOW_MAP_BINDING " + std::to_string(2 + kMaxLights) + "\n";
+  lightProgram_ = buildComputeProgram("light_map.comp", common);
+  shadowProgram_ = buildComputeProgram("shadow_map.comp", common);
+  afmProgram_ = buildComputeProgram("camera.comp", common + "#define METHOD_AFM 1\n");
+  dualProgram_ = buildComputeProgram("camera.comp", common + "#define METHOD_DUAL 1\n");
+}
+
+GpuVolume Renderer::upload(const Volume& volume) const {
+  GpuVolume gpu;
+  std::vector<float> blockMax(1, 0.0f);
+  std::vector<float> density(1, 0.0f);
+  if (!volume.empty()) {
+    GLint max3d = 0;
+    glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &max3d);
+    if (glm::any(glm::greaterThan(volume.dims, glm::ivec3(max3d))))
+      throw Error(ErrorCode::VolumeTooLarge, volume.file,
+                  "the dense block is " + std::to_string(volume.dims.x) + "x" + std::to_string(volume.dims.y) + "x" +
+                      std::to_string(volume.dims.z) + " voxels; this GPU's 3D textures are at most " +
+                      std::to_string(max3d) + " per side");
+    gpu.empty = false;
+    gpu.dims = volume.dims;
+    glm::dmat4 indexFromVoxel = glm::translate(glm::dmat4(1.0), glm::dvec3(volume.indexMin));
+    glm::dmat4 worldFromVoxel = volume.worldFromIndex * indexFromVoxel;
+    glm::dvec3 centreVoxel = 0.5 * glm::dvec3(volume.dims - 1);
+    gpu.originWorld = glm::dvec3(worldFromVoxel * glm::dvec4(centreVoxel, 1.0));
+    gpu.voxelFromLocal = glm::inverse(worldFromVoxel) * glm::translate(glm::dmat4(1.0), gpu.originWorld);
+    for (const auto& c : volume.worldCorners()) gpu.cornersLocal.push_back(c - gpu.originWorld);
+    gpu.diagonalWorld = glm::length(gpu.cornersLocal[7] - gpu.cornersLocal[0]);
+    gpu.minVoxelWorld = std::min({glm::length(glm::dvec3(volume.worldFromIndex[0])),
+                                  glm::length(glm::dvec3(volume.worldFromIndex[1])),
+                                  glm::length(glm::dvec3(volume.worldFromIndex[2]))});
+    // Block b covers voxel coordinates [b*B, (b+1)*B]: every voxel a trilinear sample there reads.
+    gpu.blocks = glm::max(glm::ivec3(1), (volume.dims - 1 + kBlock - 1) / kBlock);
+    blockMax.assign(std::size_t(gpu.blocks.x) * gpu.blocks.y * gpu.blocks.z, 0.0f);
+    for (int z = 0; z < volume.dims.z; ++z)
+      for (int y = 0; y < volume.dims.y; ++y)
+        for (int x = 0; x < volume.dims.x; ++x) {
+          float d = volume.density[(std::size_t(z) * volume.dims.y + y) * volume.dims.x + x];
+          if (d == 0) continue;
+          glm::ivec3 v(x, y, z);
+          glm::ivec3 hi = glm::min(v / kBlock, gpu.blocks - 1);
+          glm::ivec3 lo = glm::max((v - 1) / kBlock, glm::ivec3(0));
+          lo = glm::min(lo, hi);
+          for (int bz = lo.z; bz <= hi.z; ++bz)
+            for (int by = lo.y; by <= hi.y; ++by)
+              for (int bx = lo.x; bx <= hi.x; ++bx) {
+                float& m = blockMax[(std::size_t(bz) * gpu.blocks.y + by) * gpu.blocks.x + bx];
+                m = std::max(m, d);
+              }
+        }
+  }
+  const float* densityData = gpu.empty ? density.data() : volume.density.data();
+  gpu.density = createTexture(GL_TEXTURE_3D);
+  glTextureStorage3D(gpu.density.name(), 1, GL_R32F, gpu.dims.x, gpu.dims.y, gpu.dims.z);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glTextureSubImage3D(gpu.density.name(), 0, 0, 0, 0, gpu.dims.x, gpu.dims.y, gpu.dims.z, GL_RED, GL_FLOAT,
+                      densityData);
+  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+    glTextureParameteri(gpu.density.name(), wrap, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(gpu.density.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(gpu.density.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  gpu.blockMax = createTexture(GL_TEXTURE_3D);
+  glTextureStorage3D(gpu.blockMax.name(), 1, GL_R32F, gpu.blocks.x, gpu.blocks.y, gpu.blocks.z);
+  glTextureSubImage3D(gpu.blockMax.name(), 0, 0, 0, 0, gpu.blocks.x, gpu.blocks.y, gpu.blocks.z, GL_RED, GL_FLOAT,
+                      blockMax.data());
+  glTextureParameteri(gpu.blockMax.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTextureParameteri(gpu.blockMax.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  gpu.bytes = (std::uint64_t(gpu.dims.x) * gpu.dims.y * gpu.dims.z + blockMax.size()) * sizeof(float);
+  checkGl("volume upload");
+  return gpu;
+}
+
+LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, int index, PassTimes& times) const {
+  const Light& light = scene.lights.at(index);
+  LightMap map;
+  map.projection = lightBasics(light, volume);
+  fitProjection(map.projection, light, volume, scene);
+  map.projection.radiance = glm::vec4(0, 0, 0, map.projection.radiance.w);
+
+  const int size = scene.quality.mapSize;
+  const int faces = int(map.projection.params.y);
+  const int layers = faces * (1 + scene.quality.coefficients / 4);
+  Buffer lights;
+  bindLights({map.projection}, lights);
+  Buffer solids = solidsBuffer(scene, volume);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, solids.name());
+
+  Stopwatch lightClock;
+  map.coefficients = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(map.coefficients.name(), 1, GL_RGBA32F, size, size, layers);
+  glTextureParameteri(map.coefficients.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(map.coefficients.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(map.coefficients.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(map.coefficients.name(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  GLuint program = lightProgram_.name();
+  glUseProgram(program);
+  setVolumeUniforms(program, volume, scene);
+  set(program, "lightIndex", 0);
+  set(program, "lightSteps", scene.quality.lightSteps);
+  glBindImageTexture(0, map.coefficients.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+  glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
+  glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+  glFinish();
+  times.add("light_map_" + std::to_string(index), lightClock.ms());
+  map.bytes = std::uint64_t(size) * size * layers * 16;
+
+  if (!scene.solids.empty()) {
+    Stopwatch shadowClock;
+    map.shadow = createTexture(GL_TEXTURE_2D_ARRAY);
+    glTextureStorage3D(map.shadow.name(), 1, GL_R32F, size, size, faces);
+    glTextureParameteri(map.shadow.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(map.shadow.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    program = shadowProgram_.name();
+    glUseProgram(program);
+    setVolumeUniforms(program, volume, scene);
+    set(program, "lightIndex", 0);
+    set(program, "solidCount", int(scene.solids.size()));
+    glBindImageTexture(0, map.shadow.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_R32F);
+    glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
+    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+    glFinish();
+    times.add("shadow_map_" + std::to_string(index), shadowClock.ms());
+    map.bytes += std::uint64_t(size) * size * faces * 4;
+  }
+  checkGl("light map pass");
+  return map;
+}
+
+Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::vector<const LightMap*>& maps,
+                       PassTimes& times) const {
+  const bool afm = scene.method == Method::Afm;
+  if (afm && maps.size() != scene.lights.size())
+    throw Error(ErrorCode::Internal, "", "render: one light map per light is required for afm");
+  Stopwatch cameraClock;
+  Camera camera = scene.camera.value_or(Camera{});
+  if (!scene.camera && !volume.empty) {
+    glm::dvec3 lo(INFINITY), hi(-INFINITY);
+    for (const auto& c : volume.cornersLocal) {
+      lo = glm::min(lo, c + volume.originWorld);
+      hi = glm::max(hi, c + volume.originWorld);
+    }
+    camera = frameCamera(lo, hi);
+  }
+
+  std::vector<LightGpu> lightData;
+  for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+    LightGpu g = lightBasics(scene.lights[i], volume);
+    if (afm) {
+      LightGpu fitted = maps[i]->projection;
+      fitted.radiance = g.radiance;
+      fitted.params.x = g.params.x;    // spot cone: applied here, not baked into the map
+      fitted.direction.w = g.direction.w;
+      g = fitted;
+    }
+    lightData.push_back(g);
+  }
+  Buffer lights;
+  bindLights(lightData, lights);
+  Buffer solids = solidsBuffer(scene, volume);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, solids.name());
+
+  const int width = scene.output.width, height = scene.output.height;
+  Texture target = createTexture(GL_TEXTURE_2D);
+  glTextureStorage2D(target.name(), 1, GL_RGBA32F, width, height);
+  GLuint program = afm ? afmProgram_.name() : dualProgram_.name();
+  glUseProgram(program);
+  setVolumeUniforms(program, volume, scene);
+  if (afm)
+    for (std::size_t i = 0; i < maps.size(); ++i) {
+      glBindTextureUnit(GLuint(2 + i), maps[i]->coefficients.name());
+      glBindTextureUnit(GLuint(2 + kMaxLights + i), maps[i]->shadow.name());
+    }
+  glm::dvec3 right = glm::cross(camera.forward, camera.up);
+  set(program, "cameraPosition", glm::vec3(camera.position - volume.originWorld));
+  set(program, "cameraForward", glm::vec3(camera.forward));
+  set(program, "cameraRight", glm::vec3(right));
+  set(program, "cameraUp", glm::vec3(camera.up));
+  set(program, "tanHalfFovY", float(std::tan(glm::radians(camera.fovYDeg) * 0.5)));
+  set(program, "imageSize", glm::ivec2(width, height));
+  set(program, "lightCount", int(scene.lights.size()));
+  set(program, "solidCount", int(scene.solids.size()));
+  set(program, "albedo", glm::vec3(scene.albedo));
+  set(program, "anisotropy", float(scene.anisotropy));
+  set(program, "background", glm::vec3(scene.background));
+  set(program, "transparent", scene.output.transparent ? 1 : 0);
+  set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
+  set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
+  set(program, "lightSteps", scene.quality.lightSteps);
+  set(program, "blockCount", volume.blocks);
+  set(program, "maxIterations", scene.quality.viewSteps + 4 * (volume.blocks.x + volume.blocks.y + volume.blocks.z) + 16);
+  glBindImageTexture(0, target.name(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+  glDispatchCompute(groups(width, 8), groups(height, 8), 1);
+  glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
+  glFinish();
+  times.add("camera", cameraClock.ms());
+
+  Stopwatch readClock;
+  Image image;
+  image.width = width;
+  image.height = height;
+  image.rgba.resize(std::size_t(width) * height * 4);
+  glGetTextureImage(target.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(image.rgba.size() * sizeof(float)), image.rgba.data());
+  checkGl("camera pass");
+  times.add("readback", readClock.ms());
+  return image;
+}
+
+Image Renderer::renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times) const {
+  std::vector<LightMap> maps;
+  std::vector<const LightMap*> pointers;
+  if (scene.method == Method::Afm) {
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) maps.push_back(buildLightMap(volume, scene, int(i), times));
+    for (const auto& m : maps) pointers.push_back(&m);
+  }
+  return render(volume, scene, pointers, times);
+}
+
+}  // namespace haze

@@ -1,0 +1,97 @@
+// The scene of ../shared/SPEC.md §2 as typed values, and its strict JSON reader.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <nlohmann/json_fwd.hpp>
+
+namespace haze {
+
+// Documented limits (docs/SCENE.md); values beyond them are refused, naming the field.
+struct Limits {
+  static constexpr int kMaxImageSide = 8192;
+  static constexpr long kMaxPixels = 4096L * 4096L;
+  static constexpr int kMinMapSize = 16, kMaxMapSize = 2048;
+  static constexpr int kMinCoefficients = 4, kMaxCoefficients = 32;
+  static constexpr int kMaxSteps = 4096;
+  static constexpr int kMaxLights = 8;
+  static constexpr int kMaxSolids = 32;
+};
+
+struct Camera {
+  glm::dvec3 position{0, 0, 3};
+  glm::dvec3 forward{0, 0, -1};  // unit
+  glm::dvec3 up{0, 1, 0};        // unit, orthogonal to forward
+  double fovYDeg = 40;
+};
+
+enum class LightType { Directional, Point, Spot };
+
+struct Light {
+  LightType type = LightType::Directional;
+  glm::dvec3 direction{0, -1, 0};  // unit; the direction the light travels (spot: its axis)
+  glm::dvec3 position{0};
+  glm::dvec3 color{1};
+  double intensity = 1;
+  double innerDeg = 20, outerDeg = 30;  // spot half-angles
+};
+
+enum class SolidType { Plane, Box, Sphere };
+
+struct Solid {
+  SolidType type = SolidType::Plane;
+  glm::dvec3 a{0};  // plane: point; box: min; sphere: centre
+  glm::dvec3 b{0};  // plane: unit normal; box: max
+  double radius = 0;
+  glm::dvec3 albedo{0.5};
+};
+
+struct Quality {
+  std::string preset = "preview";
+  int mapSize = 512;
+  int coefficients = 16;
+  int lightSteps = 128;
+  int viewSteps = 128;
+};
+
+// Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.
+Quality qualityPreset(const std::string& name, const std::string& field = "quality");
+
+enum class Method { Afm, Dual };
+
+struct Output {
+  int width = 640, height = 360;
+  std::string format = "png";  // "png" or "exr"
+  double exposure = 0;
+  bool transparent = false;
+  bool half = false;  // exr only: half floats instead of 32-bit floats
+};
+
+struct Scene {
+  std::string volume;
+  std::string grid;  // empty: the loader's default choice
+  std::optional<Camera> camera;  // absent: framed on the volume (see frameCamera)
+  std::vector<Light> lights;
+  double densityScale = 1;
+  glm::dvec3 albedo{0.9};
+  double anisotropy = 0;
+  glm::dvec3 background{0};
+  std::vector<Solid> solids;
+  Quality quality;
+  Method method = Method::Afm;
+  Output output;
+};
+
+// Parses and validates; throws Error(InvalidScene) whose subject is the offending field.
+Scene parseScene(const nlohmann::json& json);
+Scene parseSceneText(const std::string& text);
+
+// The default camera: looks at the centre of the world box from +Z, far enough to frame it.
+Camera frameCamera(const glm::dvec3& boxMin, const glm::dvec3& boxMax, double fovYDeg = 40);
+
+const char* methodName(Method method);
+
+}  // namespace haze

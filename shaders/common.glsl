@@ -1,0 +1,183 @@
+// Shared by every pass: the medium in voxel space, lights, solids and the light-map layout.
+// Positions are in the local frame (world minus the volume's centre, in world units), so
+// far-from-origin volumes keep float precision; ray parameters t are world distances.
+
+const float PI = 3.14159265358979;
+// Optical depth at which a light-map ray counts as extinguished (transmittance 4.5e-5).
+const float TAU_CUT = 10.0;
+
+layout(binding = 0) uniform sampler3D densityTex;   // raw density; texel n centred at voxel n
+layout(binding = 1) uniform sampler3D blockMaxTex;  // max density over each BLOCK^3 cell group
+
+uniform mat4 voxelFromLocal;  // affine
+uniform vec3 volumeDims;      // the medium is the voxel-centre box [0, dims - 1]
+uniform float densityScale;
+uniform int volumeEmpty;      // 1: no medium at all
+uniform float sceneEpsilon;   // world length far below any feature (1e-5 of the box diagonal)
+
+struct LightData {
+  vec4 radiance;        // rgb: color * intensity; w: type (0 directional, 1 point, 2 spot)
+  vec4 position;        // xyz: local position; w: squared minimum distance for 1/r^2
+  vec4 direction;       // xyz: travel direction or spot axis; w: cos inner
+  vec4 params;          // x: cos outer; y: faces (1 or 6); z: 1 if perspective; w: tan(half fov)
+  mat4 lightFromLocal;  // light frame: +z along the light's travel (ortho) or the frustum axis
+  mat4 localFromLight;
+  vec4 ortho;           // xy: min corner of the ortho window; zw: its size
+  vec4 map;             // x: ortho near depth; y: map size; z: coefficients; w: unused
+};
+layout(std430, binding = 0) readonly buffer Lights { LightData lights[]; };
+
+struct SolidData {
+  vec4 a;       // xyz: plane point / box min / sphere centre; w: type (0 plane, 1 box, 2 sphere)
+  vec4 b;       // xyz: plane normal / box max; w: sphere radius
+  vec4 albedo;
+};
+layout(std430, binding = 1) readonly buffer Solids { SolidData solids[]; };
+uniform int solidCount;
+
+float sigmaAtVoxel(vec3 v) {
+  return densityScale * texture(densityTex, (v + 0.5) / volumeDims).r;
+}
+
+// Ray (local origin o, unit direction d) against the medium box: (tNear, tFar), empty if tNear >= tFar.
+vec2 boxInterval(vec3 o, vec3 d) {
+  if (volumeEmpty == 1) return vec2(1.0, 0.0);
+  vec3 ov = (voxelFromLocal * vec4(o, 1.0)).xyz;
+  vec3 dv = mat3(voxelFromLocal) * d;
+  vec3 inv = 1.0 / dv;  // +-inf on axis-parallel rays is what the slab test wants
+  vec3 t0 = (vec3(0.0) - ov) * inv, t1 = (volumeDims - 1.0 - ov) * inv;
+  vec3 tMin = min(t0, t1), tMax = max(t0, t1);
+  // A parallel ray exactly on a face gives 0 * inf = NaN; max/min then take the other operand.
+  float tNear = max(max(tMin.x, tMin.y), tMin.z);
+  float tFar = min(min(tMax.x, tMax.y), tMax.z);
+  return vec2(tNear, tFar);
+}
+
+// Nearest solid hit along o + t d with t in (tMin, tMax); returns tMax when none.
+float solidHit(vec3 o, vec3 d, float tMin, float tMax, out vec3 normal, out vec3 albedo) {
+  float best = tMax;
+  normal = vec3(0.0, 0.0, 1.0);
+  albedo = vec3(0.0);
+  for (int i = 0; i < solidCount; ++i) {
+    SolidData s = solids[i];
+    int type = int(s.a.w);
+    float t = tMax;
+    vec3 n = vec3(0.0);
+    if (type == 0) {
+      float denom = dot(d, s.b.xyz);
+      if (abs(denom) > 1e-12) {
+        t = dot(s.a.xyz - o, s.b.xyz) / denom;
+        n = s.b.xyz;
+      }
+    } else if (type == 1) {
+      vec3 inv = 1.0 / d;
+      vec3 t0 = (s.a.xyz - o) * inv, t1 = (s.b.xyz - o) * inv;
+      vec3 lo = min(t0, t1), hi = max(t0, t1);
+      float tn = max(max(lo.x, lo.y), lo.z), tf = min(min(hi.x, hi.y), hi.z);
+      if (tn <= tf) {
+        bool entering = tn > tMin;
+        t = entering ? tn : tf;
+        n = vec3(equal(entering ? lo : hi, vec3(t))) * (entering ? -sign(d) : sign(d));
+      }
+    } else {
+      vec3 oc = o - s.a.xyz;
+      float bq = dot(oc, d);
+      float c = dot(oc, oc) - s.b.w * s.b.w;
+      float disc = bq * bq - c;
+      if (disc >= 0.0) {
+        float root = sqrt(disc);
+        t = -bq - root > tMin ? -bq - root : -bq + root;
+        n = (o + t * d - s.a.xyz) / s.b.w;
+      }
+    }
+    if (t > tMin && t < best) {
+      best = t;
+      normal = normalize(n);
+      albedo = s.albedo.rgb;
+    }
+  }
+  return best;
+}
+
+// Light i as seen from x: unit direction toward the light, arriving radiance scale E, distance.
+vec3 lightArrival(int i, vec3 x, out vec3 toLight, out float distance) {
+  LightData L = lights[i];
+  int type = int(L.radiance.w);
+  if (type == 0) {
+    toLight = -L.direction.xyz;
+    distance = 1e30;
+    return L.radiance.rgb;
+  }
+  vec3 offset = L.position.xyz - x;
+  float r2 = dot(offset, offset);
+  distance = sqrt(r2);
+  toLight = distance > 0.0 ? offset / distance : vec3(0.0, 0.0, 1.0);
+  vec3 E = L.radiance.rgb / max(r2, L.position.w);
+  if (type == 2) {
+    float cosAngle = dot(L.direction.xyz, -toLight);
+    float cosInner = L.direction.w, cosOuter = L.params.x;
+    E *= cosInner > cosOuter ? smoothstep(cosOuter, cosInner, cosAngle) : step(cosOuter, cosAngle);
+  }
+  return E;
+}
+
+// 1 - exp(-x) without cancellation for small x.
+float oneMinusExp(float x) {
+  return x < 1e-3 ? x * (1.0 - 0.5 * x * (1.0 - x / 3.0)) : 1.0 - exp(-x);
+}
+
+float henyeyGreenstein(float cosTheta, float g) {
+  float denom = 1.0 + g * g - 2.0 * g * cosTheta;
+  return (1.0 - g * g) / (4.0 * PI * denom * sqrt(denom));
+}
+
+// Cube faces for perspective maps of lights inside the box: columns right, up, forward.
+mat3 cubeFace(int f) {
+  if (f == 0) return mat3(vec3(0, 0, -1), vec3(0, 1, 0), vec3(1, 0, 0));
+  if (f == 1) return mat3(vec3(0, 0, 1), vec3(0, 1, 0), vec3(-1, 0, 0));
+  if (f == 2) return mat3(vec3(1, 0, 0), vec3(0, 0, -1), vec3(0, 1, 0));
+  if (f == 3) return mat3(vec3(1, 0, 0), vec3(0, 0, 1), vec3(0, -1, 0));
+  if (f == 4) return mat3(vec3(1, 0, 0), vec3(0, 1, 0), vec3(0, 0, 1));
+  return mat3(vec3(-1, 0, 0), vec3(0, 1, 0), vec3(0, 0, -1));
+}
+
+// The light ray of map texel (texel.xy, face texel.z): local origin o, unit direction d. The
+// map's depth s of a point is its t along this ray.
+void texelRay(LightData L, ivec3 texel, out vec3 o, out vec3 d) {
+  vec2 uv = (vec2(texel.xy) + 0.5) / L.map.y;
+  if (L.params.z == 0.0) {
+    vec3 p = vec3(L.ortho.xy + uv * L.ortho.zw, L.map.x);
+    o = (L.localFromLight * vec4(p, 1.0)).xyz;
+    d = L.direction.xyz;
+  } else {
+    vec3 q = vec3((2.0 * uv - 1.0) * L.params.w, 1.0);
+    if (L.params.y == 6.0) q = cubeFace(texel.z) * q;
+    o = L.position.xyz;
+    d = normalize(mat3(L.localFromLight) * q);
+  }
+}
+
+// Where x falls in light L's map: xy = uv, z = face; s = depth along the texel's ray;
+// texelWorld = the texel's footprint at x. False when x lies outside the map.
+bool mapCoord(LightData L, vec3 x, out vec3 uvFace, out float s, out float texelWorld) {
+  vec3 p = (L.lightFromLocal * vec4(x, 1.0)).xyz;
+  if (L.params.z == 0.0) {
+    uvFace = vec3((p.xy - L.ortho.xy) / L.ortho.zw, 0.0);
+    s = p.z - L.map.x;
+    texelWorld = max(L.ortho.z, L.ortho.w) / L.map.y;
+  } else {
+    int face = 0;
+    if (L.params.y == 6.0) {
+      vec3 a = abs(p);
+      face = a.x >= a.y && a.x >= a.z ? (p.x > 0.0 ? 0 : 1) : a.y >= a.z ? (p.y > 0.0 ? 2 : 3) : (p.z > 0.0 ? 4 : 5);
+      p = transpose(cubeFace(face)) * p;
+    }
+    if (p.z <= 0.0) return false;
+    uvFace = vec3(p.xy / (p.z * L.params.w) * 0.5 + 0.5, float(face));
+    s = length(p);
+    texelWorld = s * 2.0 * L.params.w / L.map.y;
+  }
+  return all(greaterThanEqual(uvFace.xy, vec2(0.0))) && all(lessThanEqual(uvFace.xy, vec2(1.0)));
+}
+
+int layersPerFace(LightData L) { return 1 + int(L.map.z) / 4; }

@@ -1,0 +1,73 @@
+// AFM light pass: per map texel, the optical depth tau(s) of the light ray through the medium,
+// projected onto DCT-II cosines over [Kin, Kcut]. Kcut is where tau passes TAU_CUT (beyond it
+// the light is treated as extinguished, like a shadow-map test) or the box exit, so the
+// cosines only have to fit the soft part of the function. Layer 0 of each face holds
+// (Kin, Kcut, tau at Kcut, 0); layers 1.. hold the coefficients, four per layer.
+#include "common.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(rgba32f, binding = 0) uniform writeonly image2DArray mapImage;
+
+uniform int lightIndex;
+uniform int lightSteps;
+
+void main() {
+  LightData L = lights[lightIndex];
+  ivec3 texel = ivec3(gl_GlobalInvocationID);
+  int size = int(L.map.y);
+  if (texel.x >= size || texel.y >= size) return;
+  int coefficientCount = int(L.map.z);
+  int base = texel.z * layersPerFace(L);
+
+  vec3 o, d;
+  texelRay(L, texel, o, d);
+  vec2 box = boxInterval(o, d);
+  // Perspective rays start at the light; ortho rays at the near plane (all of the box is ahead).
+  float kin = L.params.z == 0.0 ? box.x : max(box.x, 0.0);
+  float kout = box.y;
+  float coefficients[32];
+  for (int k = 0; k < coefficientCount; ++k) coefficients[k] = 0.0;
+  if (!(kout > kin)) {
+    imageStore(mapImage, ivec3(texel.xy, base), vec4(0.0));
+    for (int j = 1; j < layersPerFace(L); ++j) imageStore(mapImage, ivec3(texel.xy, base + j), vec4(0.0));
+    return;
+  }
+
+  vec3 ov = (voxelFromLocal * vec4(o, 1.0)).xyz;
+  vec3 dv = mat3(voxelFromLocal) * d;
+
+  // 1. Find Kcut: march [Kin, Kout] until tau reaches TAU_CUT.
+  float dt = (kout - kin) / float(lightSteps);
+  float tau = 0.0, kcut = kout;
+  for (int m = 0; m < lightSteps; ++m) {
+    float dtau = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
+    if (tau + dtau >= TAU_CUT) {
+      kcut = kin + (float(m) + (TAU_CUT - tau) / dtau) * dt;
+      break;
+    }
+    tau += dtau;
+  }
+
+  // 2. Project tau over [Kin, Kcut] with lightSteps midpoint samples.
+  dt = (kcut - kin) / float(lightSteps);
+  tau = 0.0;
+  for (int m = 0; m < lightSteps; ++m) {
+    float x = (float(m) + 0.5) / float(lightSteps);
+    float sigma = sigmaAtVoxel(ov + (kin + x * (kcut - kin)) * dv);
+    float tauMid = tau + 0.5 * sigma * dt;
+    tau += sigma * dt;
+    float c1 = cos(PI * x), cPrev = 1.0, cCur = c1;
+    coefficients[0] += tauMid;
+    for (int k = 1; k < coefficientCount; ++k) {
+      coefficients[k] += tauMid * cCur;
+      float cNext = 2.0 * c1 * cCur - cPrev;
+      cPrev = cCur;
+      cCur = cNext;
+    }
+  }
+  float norm = 2.0 / float(lightSteps);
+  imageStore(mapImage, ivec3(texel.xy, base), vec4(kin, kcut, tau, 0.0));
+  for (int j = 0; j < coefficientCount / 4; ++j)
+    imageStore(mapImage, ivec3(texel.xy, base + 1 + j),
+               norm * vec4(coefficients[4 * j], coefficients[4 * j + 1], coefficients[4 * j + 2], coefficients[4 * j + 3]));
+}
