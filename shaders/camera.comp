@@ -24,28 +24,48 @@ uniform int maxIterations;
 layout(binding = 2) uniform sampler2DArray lightMaps[MAX_LIGHTS];
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAX_LIGHTS];
 
-// Transmittance from x toward light i, read from its map; 1 where x is outside the map.
-float lightTransmittance(int i, vec3 x, bool inMap, vec3 uvFace, float s) {
-  if (!inMap) return 1.0;
-  LightData L = lights[i];
-  int base = int(uvFace.z) * layersPerFace(L);
-  vec4 range = texture(lightMaps[i], vec3(uvFace.xy, base));  // Kin, Kcut, tau(Kcut)
-  if (s <= range.x || !(range.y > range.x)) return 1.0;
+// Optical depth at depth s reconstructed from one map texel.
+float texelOpticalDepth(int i, ivec3 texel, int coefficientCount, float s) {
+  vec4 range = texelFetch(lightMaps[i], texel, 0);  // Kin, Kcut, tau(Kcut)
+  if (s <= range.x || !(range.y > range.x)) return 0.0;
   float x01 = (s - range.x) / (range.y - range.x);
-  if (x01 >= 1.0) return exp(-range.z);
-  float c1 = cos(PI * x01), cPrev = 1.0, cCur = c1;
+  if (x01 >= 1.0) return range.z;
+  // Chebyshev recurrence: cCur = cos(k pi x), starting at k = 0 with cos(-pi x) before it.
+  float c1 = cos(PI * x01), cPrev = c1, cCur = 1.0;
   float tau = 0.0;
-  for (int j = 0; j < int(L.map.z) / 4; ++j) {
-    vec4 c = texture(lightMaps[i], vec3(uvFace.xy, base + 1 + j));
+  for (int j = 0; j < coefficientCount / 4; ++j) {
+    vec4 c = texelFetch(lightMaps[i], texel + ivec3(0, 0, 1 + j), 0);
     for (int k = 0; k < 4; ++k) {
-      tau += c[k] * (j == 0 && k == 0 ? 0.5 : cPrev);
-      if (j == 0 && k == 0) continue;
+      tau += c[k] * cCur * (j + k == 0 ? 0.5 : 1.0);
       float cNext = 2.0 * c1 * cCur - cPrev;
       cPrev = cCur;
       cCur = cNext;
     }
   }
-  return exp(-clamp(tau, 0.0, range.z));
+  return clamp(tau, 0.0, range.z);
+}
+
+// Transmittance from x toward light i, read from its map; 1 where x is outside the map.
+// Each texel's function is reconstructed before blending: texels cover different [Kin, Kcut]
+// ranges, so blending their coefficients would mix unrelated functions.
+float lightTransmittance(int i, vec3 x, bool inMap, vec3 uvFace, float s) {
+  if (!inMap) return 1.0;
+  LightData L = lights[i];
+  int size = int(L.map.y);
+  int coefficientCount = int(L.map.z);
+  int layer = int(uvFace.z) * layersPerFace(L);
+  vec2 texelPos = uvFace.xy * float(size) - 0.5;
+  ivec2 base = ivec2(floor(texelPos));
+  vec2 w = texelPos - vec2(base);
+  float transmittance = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    ivec2 offset = ivec2(k & 1, k >> 1);
+    float weight = (offset.x == 1 ? w.x : 1.0 - w.x) * (offset.y == 1 ? w.y : 1.0 - w.y);
+    if (weight == 0.0) continue;
+    ivec3 texel = ivec3(clamp(base + offset, ivec2(0), ivec2(size - 1)), layer);
+    transmittance += weight * exp(-texelOpticalDepth(i, texel, coefficientCount, s));
+  }
+  return transmittance;
 }
 
 // Visibility of light i from x through the solids: the shadow map inside its footprint, an

@@ -4,7 +4,7 @@
 
 const float PI = 3.14159265358979;
 // Optical depth at which a light-map ray counts as extinguished (transmittance 4.5e-5).
-const float TAU_CUT = 10.0;
+const float TAU_CUT = 8.0;
 
 layout(binding = 0) uniform sampler3D densityTex;   // raw density; texel n centred at voxel n
 layout(binding = 1) uniform sampler3D blockMaxTex;  // max density over each BLOCK^3 cell group

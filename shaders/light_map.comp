@@ -1,8 +1,9 @@
 // AFM light pass: per map texel, the optical depth tau(s) of the light ray through the medium,
-// projected onto DCT-II cosines over [Kin, Kcut]. Kcut is where tau passes TAU_CUT (beyond it
+// projected onto DCT-II cosines over [Kstart, Kcut]: Kstart is where the medium starts
+// along the ray (not the box face), and Kcut is where tau passes TAU_CUT (beyond it
 // the light is treated as extinguished, like a shadow-map test) or the box exit, so the
 // cosines only have to fit the soft part of the function. Layer 0 of each face holds
-// (Kin, Kcut, tau at Kcut, 0); layers 1.. hold the coefficients, four per layer.
+// (Kstart, Kcut, tau at Kcut, 0); layers 1.. hold the coefficients, four per layer.
 #include "common.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -36,11 +37,12 @@ void main() {
   vec3 ov = (voxelFromLocal * vec4(o, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * d;
 
-  // 1. Find Kcut: march [Kin, Kout] until tau reaches TAU_CUT.
+  // 1. Find Kstart, where the medium starts, and Kcut: march [Kin, Kout] until tau reaches TAU_CUT.
   float dt = (kout - kin) / float(lightSteps);
-  float tau = 0.0, kcut = kout;
+  float tau = 0.0, kstart = kout, kcut = kout;
   for (int m = 0; m < lightSteps; ++m) {
     float dtau = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
+    if (dtau > 0.0 && kstart == kout) kstart = kin + max(float(m) - 0.5, 0.0) * dt;
     if (tau + dtau >= TAU_CUT) {
       kcut = kin + (float(m) + (TAU_CUT - tau) / dtau) * dt;
       break;
@@ -48,7 +50,8 @@ void main() {
     tau += dtau;
   }
 
-  // 2. Project tau over [Kin, Kcut] with lightSteps midpoint samples.
+  // 2. Project tau over [Kstart, Kcut] with lightSteps midpoint samples.
+  kin = min(kstart, kcut);
   dt = (kcut - kin) / float(lightSteps);
   tau = 0.0;
   for (int m = 0; m < lightSteps; ++m) {

@@ -1,0 +1,116 @@
+// Test fixtures; see support.h.
+#include "support.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/Dense.h>
+
+#include <cmath>
+#include <memory>
+
+namespace haze::test {
+namespace {
+
+struct Gl {
+  EglContext context;
+  Renderer renderer;
+};
+
+Gl& gl() {
+  static std::unique_ptr<Gl> instance = std::make_unique<Gl>();
+  return *instance;
+}
+
+}  // namespace
+
+const Renderer& renderer() { return gl().renderer; }
+const EglContext& context() { return gl().context; }
+
+std::filesystem::path dataDir() { return HAZE_TEST_DATA_DIR; }
+std::filesystem::path outputDir() {
+  std::filesystem::path dir = std::filesystem::path(HAZE_TEST_OUTPUT_DIR);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+std::filesystem::path tempDir() {
+  static std::filesystem::path dir = [] {
+    std::string pattern = (std::filesystem::temp_directory_path() / "haze-test-XXXXXX").string();
+    return std::filesystem::path(mkdtemp(pattern.data()));
+  }();
+  return dir;
+}
+
+std::filesystem::path writeVdb(const std::string& fileName, const std::vector<GridSpec>& specs) {
+  openvdb::initialize();
+  openvdb::GridPtrVec grids;
+  for (const GridSpec& spec : specs) {
+    auto grid = openvdb::FloatGrid::create(0.0f);
+    grid->setName(spec.name);
+    grid->setGridClass(spec.levelSet ? openvdb::GRID_LEVEL_SET : openvdb::GRID_FOG_VOLUME);
+    openvdb::Mat4d m;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m(r, c) = spec.worldFromIndex[r][c];
+    grid->setTransform(openvdb::math::Transform::createLinearTransform(m));
+    auto accessor = grid->getAccessor();
+    if (spec.asTiles) {
+      for (int z = spec.min.z; z <= spec.max.z; z += 8)
+        for (int y = spec.min.y; y <= spec.max.y; y += 8)
+          for (int x = spec.min.x; x <= spec.max.x; x += 8)
+            grid->tree().addTile(1, openvdb::Coord(x, y, z), spec.value({x, y, z}), true);
+    } else {
+      for (int z = spec.min.z; z <= spec.max.z; ++z)
+        for (int y = spec.min.y; y <= spec.max.y; ++y)
+          for (int x = spec.min.x; x <= spec.max.x; ++x) accessor.setValue({x, y, z}, spec.value({x, y, z}));
+    }
+    grids.push_back(grid);
+  }
+  std::filesystem::path path = tempDir() / fileName;
+  openvdb::io::File(path.string()).write(grids);
+  return path;
+}
+
+Image renderFile(const std::filesystem::path& file, Scene scene, PassTimes* times) {
+  Volume volume = loadVolume(file, scene.grid);
+  GpuVolume gpu = renderer().upload(volume);
+  PassTimes local;
+  return renderer().renderScene(gpu, scene, times ? *times : local);
+}
+
+double relativeRmse(const Image& a, const Image& b) {
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+    if (i % 4 == 3) continue;
+    double d = double(a.rgba[i]) - b.rgba[i];
+    num += d * d;
+    den += double(b.rgba[i]) * b.rgba[i];
+  }
+  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+
+double maxAbsDifference(const Image& a, const Image& b) {
+  double worst = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i) worst = std::max(worst, std::abs(double(a.rgba[i]) - b.rgba[i]));
+  return worst;
+}
+
+void saveImages(const std::string& name, const Image& actual, const Image* expected) {
+  writeFile(outputDir() / (name + ".png"), encodePng(actual, 0, false));
+  if (!expected) return;
+  writeFile(outputDir() / (name + "-expected.png"), encodePng(*expected, 0, false));
+  Image diff = actual;
+  for (std::size_t i = 0; i < diff.rgba.size(); ++i)
+    diff.rgba[i] = i % 4 == 3 ? 1.0f : 4.0f * std::abs(actual.rgba[i] - expected->rgba[i]);
+  writeFile(outputDir() / (name + "-diff.png"), encodePng(diff, 0, false));
+}
+
+int invalidPixels(const Image& image) {
+  int bad = 0;
+  for (std::size_t i = 0; i < image.rgba.size(); i += 4) {
+    bool ok = true;
+    for (int c = 0; c < 4; ++c) ok = ok && std::isfinite(image.rgba[i + c]) && image.rgba[i + c] >= 0;
+    ok = ok && image.rgba[i + 3] <= 1;
+    bad += ok ? 0 : 1;
+  }
+  return bad;
+}
+
+}  // namespace haze::test

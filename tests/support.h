@@ -1,0 +1,46 @@
+// Test fixtures: one EGL context and renderer per test binary, procedural VDB files, image metrics.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include <glm/glm.hpp>
+#include <gtest/gtest.h>
+
+#include "egl_context.h"
+#include "renderer.h"
+
+namespace haze::test {
+
+const Renderer& renderer();
+const EglContext& context();
+
+std::filesystem::path dataDir();     // tests/data in the source tree
+std::filesystem::path outputDir();   // test-output/ in the build tree, for images written on failure
+std::filesystem::path tempDir();     // a fresh folder per test binary
+
+struct GridSpec {
+  std::string name = "density";
+  glm::ivec3 min{0}, max{0};          // inclusive index box of active voxels
+  std::function<float(glm::ivec3)> value = [](glm::ivec3) { return 1.0f; };
+  glm::dmat4 worldFromIndex{1.0};
+  bool asTiles = false;                // fill with active tiles (8^3 aligned) instead of voxels
+  bool levelSet = false;
+};
+// Writes the grids to a .vdb file and returns its path.
+std::filesystem::path writeVdb(const std::string& fileName, const std::vector<GridSpec>& grids);
+
+// Loads, uploads and renders a scene whose volume is `file`.
+Image renderFile(const std::filesystem::path& file, Scene scene, PassTimes* times = nullptr);
+
+double relativeRmse(const Image& actual, const Image& reference);  // RGB, sqrt(sum d^2 / sum ref^2)
+double maxAbsDifference(const Image& actual, const Image& reference);
+
+// Writes NAME.png (and NAME-expected.png, NAME-diff.png) under outputDir() for a person to look at.
+void saveImages(const std::string& name, const Image& actual, const Image* expected = nullptr);
+
+// Every pixel finite, radiance >= 0, alpha in [0, 1]; counts the offenders.
+int invalidPixels(const Image& image);
+
+}  // namespace haze::test

@@ -1,0 +1,72 @@
+// afm against dual on real volumes: the same camera march, so the difference is the light
+// transmittance read from the map instead of marched. Tolerances in docs/VALIDATION.md.
+#include <cmath>
+#include <iostream>
+
+#include "support.h"
+
+namespace haze::test {
+namespace {
+
+struct RealCase {
+  const char* file;
+  double densityScale;
+  LightType light;
+  double tolerance;  // relative RMSE of linear radiance, afm (preview map) against dual
+};
+
+std::ostream& operator<<(std::ostream& out, const RealCase& c) { return out << c.file; }
+
+class AfmAgainstDual : public testing::TestWithParam<RealCase> {};
+
+TEST_P(AfmAgainstDual, RelativeRmseWithinTolerance) {
+  const RealCase c = GetParam();
+  Volume volume = loadVolume(dataDir() / c.file);
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene;
+  scene.densityScale = c.densityScale;
+  Light light;
+  if (c.light == LightType::Directional) {
+    light.direction = glm::normalize(glm::dvec3(-1, -1, -0.5));
+    light.intensity = 3;
+  } else {
+    // A point light off the box's corner, at twice the box's half diagonal from its centre.
+    glm::dvec3 lo(INFINITY), hi(-INFINITY);
+    for (const auto& corner : volume.worldCorners()) {
+      lo = glm::min(lo, corner);
+      hi = glm::max(hi, corner);
+    }
+    light.type = LightType::Point;
+    light.position = 0.5 * (lo + hi) + glm::dvec3(0.7, 0.9, 0.5) * glm::length(hi - lo);
+    light.intensity = 3 * glm::dot(hi - lo, hi - lo);
+  }
+  scene.lights = {light};
+  scene.quality = qualityPreset("preview");
+  scene.output.width = 160;
+  scene.output.height = 90;
+  PassTimes times;
+  Image afm = renderer().renderScene(gpu, scene, times);
+  scene.method = Method::Dual;
+  scene.quality.lightSteps = 256;
+  Image dual = renderer().renderScene(gpu, scene, times);
+  double error = relativeRmse(afm, dual);
+  std::cout << c.file << " " << (c.light == LightType::Point ? "point" : "directional") << ": relative RMSE "
+            << error << ", max abs " << maxAbsDifference(afm, dual) << "\n";
+  EXPECT_EQ(invalidPixels(afm), 0);
+  EXPECT_LT(error, c.tolerance);
+  std::string name = std::string("afm-vs-dual-") + std::to_string(int(c.light)) + "-" + c.file;
+  if (HasFailure() || std::getenv("HAZE_SAVE_IMAGES")) saveImages(name, afm, &dual);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    RealVolumes, AfmAgainstDual,
+    testing::Values(RealCase{"ImageEngine_cortex_smoke.vdb", 1.0, LightType::Directional, 0.05},
+                    RealCase{"ImageEngine_cortex_smoke.vdb", 1.0, LightType::Point, 0.05},
+                    RealCase{"TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb", 20.0,
+                             LightType::Directional, 0.05},
+                    RealCase{"Autodesk_arnold-usd_torus01.vdb", 0.2, LightType::Directional, 0.05},
+                    RealCase{"Autodesk_arnold-usd_torus01.vdb", 0.2, LightType::Point, 0.05},
+                    RealCase{"PixarAnimationStudios_OpenUSD_densityAndHeat.vdb", 2.0, LightType::Point, 0.05}));
+
+}  // namespace
+}  // namespace haze::test

@@ -1,0 +1,139 @@
+// Closed-form cases: a homogeneous box's alpha, single scattering in a homogeneous slab, and
+// a zero density scale. Both methods must match to the stated tolerances.
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "support.h"
+
+namespace haze::test {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A cube of n^3 voxels of density 1 and voxel size h; its optical depth along an axis is
+// sigma * n * h (the one-voxel trilinear ramps on both faces add h/2 each to (n-1) h).
+std::filesystem::path homogeneousCube(int n, double h) {
+  GridSpec spec;
+  spec.max = glm::ivec3(n - 1);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
+  return writeVdb("cube" + std::to_string(n) + ".vdb", {spec});
+}
+
+TEST(Analytic, HomogeneousCubeAlphaIsOneMinusExpOfOpticalDepth) {
+  const int n = 32;
+  const double h = 1.0 / 32, sigma = 1.5;  // optical depth 1.5 along an axis
+  auto file = homogeneousCube(n, h);
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Scene scene;
+    scene.method = method;
+    scene.lights.clear();
+    scene.densityScale = sigma;
+    Camera camera;
+    camera.position = {0.5 - 0.5 * h, 0.5 - 0.5 * h, 4.0};  // the box's centre, in world units
+    camera.forward = {0, 0, -1};
+    camera.fovYDeg = 6;
+    scene.camera = camera;
+    scene.quality = qualityPreset("final");
+    scene.output.width = scene.output.height = 33;
+    scene.output.transparent = true;
+    Image image = renderFile(file, scene);
+    double tanHalf = std::tan(glm::radians(camera.fovYDeg) / 2);
+    int checked = 0;
+    double worst = 0;
+    for (int y = 0; y < image.height; ++y)
+      for (int x = 0; x < image.width; ++x) {
+        double px = ((x + 0.5) / image.width * 2 - 1) * tanHalf;
+        double py = -((y + 0.5) / image.height * 2 - 1) * tanHalf;
+        // Keep rays whose whole path lies where density depends on z alone.
+        double reach = 4.0 + 0.5 * h;
+        if (std::abs(px) * reach > 0.5 - 2 * h || std::abs(py) * reach > 0.5 - 2 * h) continue;
+        double cosTheta = 1.0 / std::sqrt(1 + px * px + py * py);
+        double expected = 1 - std::exp(-sigma * n * h / cosTheta);
+        worst = std::max(worst, std::abs(image.at(x, y, 3) - expected));
+        ++checked;
+      }
+    EXPECT_GT(checked, 100);
+    EXPECT_LT(worst, 1e-3) << methodName(method);
+  }
+}
+
+// A slab 64x64x8 voxels of voxel size 1/8: thickness 1, lit from above at `angleDeg` from the
+// vertical, seen straight down through its centre. Along the view ray tau(z) is the vertical
+// optical depth, along the light tau(z)/mu, so
+//   L = albedo p(-mu) E (1 - exp(-tauH (1 + 1/mu))) / (1 + 1/mu).
+double slabRadiance(double tauH, double mu, double g, double albedo, double E) {
+  double cosTheta = -mu;  // light travels down, the camera looks down: toward the camera is up
+  double p = (1 - g * g) / (4 * kPi * std::pow(1 + g * g - 2 * g * cosTheta, 1.5));
+  double k = 1 + 1 / mu;
+  return albedo * p * E * (1 - std::exp(-tauH * k)) / k;
+}
+
+struct SlabCase {
+  double angleDeg, sigma, g;
+};
+
+class SlabScattering : public testing::TestWithParam<SlabCase> {};
+
+TEST_P(SlabScattering, MatchesClosedFormWithinOnePercent) {
+  const SlabCase c = GetParam();
+  const double h = 1.0 / 8;
+  GridSpec spec;
+  spec.min = {-32, -32, 0};
+  spec.max = {31, 31, 7};
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
+  auto file = writeVdb("slab.vdb", {spec});
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Scene scene;
+    scene.method = method;
+    scene.densityScale = c.sigma;
+    scene.albedo = glm::dvec3(0.8);
+    scene.anisotropy = c.g;
+    Light sun;
+    double a = glm::radians(c.angleDeg);
+    sun.direction = {std::sin(a), 0, -std::cos(a)};
+    sun.intensity = 2;
+    scene.lights = {sun};
+    Camera camera;
+    camera.position = {-0.5 * h, -0.5 * h, 10};
+    camera.forward = {0, 0, -1};
+    camera.fovYDeg = 1;
+    scene.camera = camera;
+    scene.quality = qualityPreset("final");
+    scene.output.width = scene.output.height = 1;
+    Image image = renderFile(file, scene);
+    // Thickness: 8 voxels with half-voxel ramps on both faces = 8 h = 1.
+    double expected = slabRadiance(c.sigma * 8 * h, std::cos(a), c.g, 0.8, 2);
+    double relative = std::abs(image.at(0, 0, 0) - expected) / expected;
+    EXPECT_LT(relative, 0.01) << methodName(method) << ": got " << image.at(0, 0, 0) << ", expected " << expected;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, SlabScattering,
+                         testing::Values(SlabCase{0, 1.0, 0.0}, SlabCase{45, 0.5, 0.0}, SlabCase{60, 2.0, 0.3},
+                                         SlabCase{30, 4.0, -0.5}));
+
+TEST(Analytic, ZeroDensityScaleRendersExactlyTheBackground) {
+  auto file = homogeneousCube(16, 0.1);
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Scene scene;
+    scene.method = method;
+    scene.densityScale = 0;
+    scene.background = {0.2, 0.3, 0.4};
+    scene.output.width = 48;
+    scene.output.height = 27;
+    Image image = renderFile(file, scene);
+    for (int y = 0; y < image.height; ++y)
+      for (int x = 0; x < image.width; ++x) {
+        ASSERT_EQ(image.at(x, y, 0), 0.2f);
+        ASSERT_EQ(image.at(x, y, 1), 0.3f);
+        ASSERT_EQ(image.at(x, y, 2), 0.4f);
+      }
+    scene.output.transparent = true;
+    Image transparent = renderFile(file, scene);
+    for (std::size_t i = 3; i < transparent.rgba.size(); i += 4) ASSERT_EQ(transparent.rgba[i], 0.0f);
+  }
+}
+
+}  // namespace
+}  // namespace haze::test
