@@ -282,7 +282,7 @@ Scene parseSceneText(const std::string& text) {
   json value;
   try {
     value = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     bad("scene", std::string("is not valid JSON (") + e.what() + ")");
   }
   return parseScene(value);

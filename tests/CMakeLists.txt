@@ -17,5 +17,3 @@ endforeach()
 
 add_test(NAME haze_render_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_haze_render.sh $<TARGET_FILE:haze-render>
          ${CMAKE_CURRENT_SOURCE_DIR})
-add_executable(exp_tmp exp_tmp.cpp)
-target_link_libraries(exp_tmp PRIVATE haze_test_support GTest::gtest_main)

@@ -1,1 +1,179 @@
+// Loader: grid choice, bounds and transforms of the bundled real files (values from
+// tests/data/MANIFEST.md), refusals with the file and the reason, and procedural edge cases.
+#include <openvdb/openvdb.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "error.h"
 #include "support.h"
+
+namespace haze::test {
+namespace {
+
+// The error message loading `file` gives; empty if it loads.
+std::string refusal(const std::filesystem::path& file, const std::string& grid = "",
+                    std::uint64_t maxBytes = kDefaultMaxVolumeBytes) {
+  try {
+    loadVolume(file, grid, maxBytes);
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(file.string()), std::string::npos) << "the message names the file";
+    return e.what();
+  }
+  return "";
+}
+
+glm::ivec3 indexMax(const Volume& v) { return v.indexMin + v.dims - 2; }
+glm::ivec3 indexMinActive(const Volume& v) { return v.indexMin + 1; }
+double voxelSize(const Volume& v, int axis) { return glm::length(glm::dvec3(v.worldFromIndex[axis])); }
+
+TEST(Loader, DenseHoudiniSmoke) {
+  Volume v = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
+  EXPECT_EQ(v.gridName, "density");
+  EXPECT_EQ(indexMinActive(v), glm::ivec3(1, 2, 1));
+  EXPECT_EQ(indexMax(v), glm::ivec3(111, 223, 112));
+  EXPECT_EQ(v.activeVoxels, 1049275u);
+  EXPECT_NEAR(voxelSize(v, 0), 0.476, 5e-4);
+  EXPECT_NEAR(v.maxDensity, 5.71484, 1e-3);
+}
+
+TEST(Loader, UnnamedThinCloudFallsBackToTheFirstFloatGrid) {
+  Volume v = loadVolume(dataDir() / "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb");
+  EXPECT_EQ(v.gridName, "");
+  EXPECT_EQ(indexMinActive(v), glm::ivec3(1, 1, 1));
+  EXPECT_EQ(indexMax(v), glm::ivec3(38, 38, 58));
+  EXPECT_NEAR(v.maxDensity, 0.0696614, 1e-5);
+}
+
+TEST(Loader, BifrostDensityUnderAnotherName) {
+  Volume v = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
+  EXPECT_EQ(v.gridName, "voxel_fog_density");
+  EXPECT_EQ(indexMinActive(v), glm::ivec3(-25, -4, 1));
+  EXPECT_EQ(indexMax(v), glm::ivec3(-4, 4, 22));
+  EXPECT_NEAR(voxelSize(v, 0), 0.403, 5e-4);
+  EXPECT_NEAR(v.maxDensity, 100, 1e-3);
+}
+
+TEST(Loader, NonUniformVoxelsAndTranslation) {
+  Volume v = loadVolume(dataDir() / "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb");
+  EXPECT_EQ(v.gridName, "density");
+  EXPECT_EQ(indexMinActive(v), glm::ivec3(1, 1, 31));
+  EXPECT_EQ(indexMax(v), glm::ivec3(23, 23, 72));
+  EXPECT_NEAR(voxelSize(v, 0), 0.703, 5e-4);
+  EXPECT_NEAR(voxelSize(v, 2), 0.716, 5e-4);
+  EXPECT_NEAR(v.worldFromIndex[3][0], -8.44, 5e-3);
+  EXPECT_NEAR(v.worldFromIndex[3][2], -24.1, 5e-2);
+  // The named heat grid is chosen when asked for.
+  EXPECT_EQ(loadVolume(dataDir() / "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb", "heat").gridName, "heat");
+}
+
+TEST(Loader, ActiveTilesCountAsVoxels) {
+  Volume v = loadVolume(dataDir() / "Housz_HSim_writer.vdb");
+  EXPECT_EQ(v.gridName, "temperature");
+  EXPECT_EQ(v.activeVoxels, 1000000u);
+  EXPECT_EQ(indexMinActive(v), glm::ivec3(-50));
+  EXPECT_EQ(indexMax(v), glm::ivec3(49));
+  std::size_t ones = std::count(v.density.begin(), v.density.end(), 1.0f);
+  EXPECT_EQ(ones, 1000000u) << "every voxel of the constant block, tiles included";
+}
+
+TEST(Loader, DuplicateNamesPickTheFirstGrid) {
+  Volume v = loadVolume(dataDir() / "Autodesk_arnold-usd_grids.vdb");
+  EXPECT_EQ(v.grids.size(), 3u);
+  EXPECT_EQ(v.activeVoxels, 491u);
+  EXPECT_EQ(indexMinActive(v), glm::ivec3(-5));
+  EXPECT_NEAR(voxelSize(v, 0), 0.1, 1e-6);
+}
+
+TEST(Loader, EmptyGridsLoadAsEmptyWithAWarning) {
+  for (const char* file : {"Housz_HSim_test.vdb", "PixarAnimationStudios_OpenUSD_smoke_000001.vdb"}) {
+    Volume v = loadVolume(dataDir() / file);
+    EXPECT_TRUE(v.empty()) << file;
+    EXPECT_EQ(v.gridName, "density");
+    ASSERT_EQ(v.warnings.size(), 1u);
+    EXPECT_NE(v.warnings[0].find("empty"), std::string::npos);
+  }
+}
+
+TEST(Loader, RefusesWhatIsNotAFogVolume) {
+  EXPECT_NE(refusal(dataDir() / "elliotchance_vsql_test.vdb").find("not a readable OpenVDB file"), std::string::npos);
+  EXPECT_NE(refusal(dataDir() / "ImageEngine_cortex_points.vdb").find("point data grid"), std::string::npos);
+  EXPECT_NE(refusal(dataDir() / "ImageEngine_cortex_sphere.vdb").find("level set"), std::string::npos);
+  EXPECT_NE(refusal(dataDir() / "AcademySoftwareFoundation_openvdb_batch.nvdb").find("NanoVDB"), std::string::npos);
+  EXPECT_NE(refusal(dataDir() / "no-such-file.vdb").find("cannot open"), std::string::npos);
+  std::string missing = refusal(dataDir() / "ImageEngine_cortex_smoke.vdb", "smoke");
+  EXPECT_NE(missing.find("no grid named 'smoke' (grids: 'density')"), std::string::npos) << missing;
+}
+
+TEST(Loader, RefusesVolumesOverTheMemoryLimit) {
+  std::string message = refusal(dataDir() / "ImageEngine_cortex_smoke.vdb", "", 8u << 20);
+  EXPECT_NE(message.find("113x224x114 voxels (11 MiB), over the limit of 8 MiB"), std::string::npos) << message;
+}
+
+TEST(Loader, TilesRenderLikeTheSameVoxels) {
+  GridSpec spec;
+  spec.min = glm::ivec3(0);
+  spec.max = glm::ivec3(15);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(0.1));
+  spec.value = [](glm::ivec3) { return 2.0f; };
+  auto voxels = writeVdb("voxels.vdb", {spec});
+  spec.asTiles = true;
+  auto tiles = writeVdb("tiles.vdb", {spec});
+  Volume a = loadVolume(voxels), b = loadVolume(tiles);
+  EXPECT_EQ(a.dims, b.dims);
+  EXPECT_EQ(a.density, b.density);
+  Scene scene;
+  scene.output.width = 32;
+  scene.output.height = 32;
+  EXPECT_EQ(renderFile(voxels, scene).rgba, renderFile(tiles, scene).rgba);
+}
+
+TEST(Loader, NegativeValuesCountAsZeroAndNaNIsRefused) {
+  GridSpec spec;
+  spec.max = glm::ivec3(3);
+  spec.value = [](glm::ivec3 i) { return i.x < 2 ? -1.0f : 0.5f; };
+  Volume v = loadVolume(writeVdb("negative.vdb", {spec}));
+  EXPECT_EQ(*std::min_element(v.density.begin(), v.density.end()), 0.0f);
+  EXPECT_EQ(v.maxDensity, 0.5f);
+  spec.value = [](glm::ivec3 i) { return i.x == 1 ? NAN : 1.0f; };
+  auto nanFile = writeVdb("nan.vdb", {spec});
+  EXPECT_NE(refusal(nanFile).find("16 NaN or infinite values"), std::string::npos) << refusal(nanFile);
+}
+
+TEST(Loader, RotationAndNonUniformScaleAreHonoured) {
+  GridSpec spec;
+  spec.max = glm::ivec3(9);
+  glm::dmat4 m = glm::translate(glm::dmat4(1.0), glm::dvec3(5, -3, 2));
+  m = glm::rotate(m, 0.7, glm::dvec3(0.3, 1, 0.2));
+  m = glm::scale(m, glm::dvec3(0.1, 0.2, 0.3));
+  spec.worldFromIndex = m;
+  Volume v = loadVolume(writeVdb("rotated.vdb", {spec}));
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) EXPECT_NEAR(v.worldFromIndex[c][r], m[c][r], 1e-12);
+}
+
+TEST(Loader, RefusesLevelSetsFrustumsAndNonZeroBackgrounds) {
+  GridSpec spec;
+  spec.max = glm::ivec3(3);
+  spec.levelSet = true;
+  EXPECT_NE(refusal(writeVdb("ls.vdb", {spec})).find("level set"), std::string::npos);
+
+  openvdb::initialize();
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  grid->setName("density");
+  grid->tree().setValue({0, 0, 0}, 1.0f);
+  openvdb::BBoxd box(openvdb::Vec3d(0), openvdb::Vec3d(10));
+  grid->setTransform(openvdb::math::Transform::createFrustumTransform(box, 0.5, 2.0, 1.0));
+  auto frustum = tempDir() / "frustum.vdb";
+  openvdb::io::File(frustum.string()).write({grid});
+  EXPECT_NE(refusal(frustum).find("FrustumMap transform; only linear"), std::string::npos) << refusal(frustum);
+
+  auto fogWithBackground = openvdb::FloatGrid::create(0.25f);
+  fogWithBackground->setName("density");
+  fogWithBackground->tree().setValue({0, 0, 0}, 1.0f);
+  auto background = tempDir() / "background.vdb";
+  openvdb::io::File(background.string()).write({fogWithBackground});
+  EXPECT_NE(refusal(background).find("background 0.25"), std::string::npos) << refusal(background);
+}
+
+}  // namespace
+}  // namespace haze::test

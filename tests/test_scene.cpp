@@ -1,1 +1,111 @@
-#include "support.h"
+// Scene JSON: defaults, and refusals that name the field.
+#include <gtest/gtest.h>
+
+#include "error.h"
+#include "scene.h"
+
+namespace haze {
+namespace {
+
+// The field named by the error parsing `text`; empty if it parses.
+std::string refusedField(const std::string& text) {
+  try {
+    parseSceneText(text);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidScene);
+    return e.subject();
+  }
+  return "";
+}
+
+TEST(Scene, DefaultsFollowTheSpec) {
+  Scene s = parseSceneText(R"({"volume": "a.vdb"})");
+  EXPECT_EQ(s.method, Method::Afm);
+  EXPECT_EQ(s.quality.preset, "preview");
+  EXPECT_EQ(s.output.width, 640);
+  EXPECT_EQ(s.output.height, 360);
+  EXPECT_EQ(s.output.format, "png");
+  EXPECT_FALSE(s.camera.has_value());
+  ASSERT_EQ(s.lights.size(), 1u);
+  EXPECT_EQ(s.lights[0].intensity, 3);
+  EXPECT_EQ(s.densityScale, 1);
+  EXPECT_TRUE(parseSceneText(R"({"volume": "a.vdb", "lights": []})").lights.empty());
+}
+
+TEST(Scene, TheSpecExampleParses) {
+  Scene s = parseSceneText(R"({
+    "volume": "path/to/file.vdb", "grid": "density",
+    "camera": {"position": [0, 0, 3], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_y_deg": 40},
+    "lights": [{"type": "directional", "direction": [-1, -1, -0.5], "color": [1, 1, 1], "intensity": 3}],
+    "medium": {"density_scale": 1.0, "albedo": [0.9, 0.9, 0.9], "anisotropy": 0.0},
+    "background": [0, 0, 0],
+    "solids": [{"type": "plane", "point": [0, -1, 0], "normal": [0, 1, 0], "albedo": [0.5, 0.5, 0.5]}],
+    "quality": "preview", "method": "afm",
+    "output": {"width": 640, "height": 360, "format": "png", "exposure": 0, "transparent": false}})");
+  EXPECT_NEAR(s.camera->forward.z, -1, 1e-12);
+  EXPECT_NEAR(glm::length(s.lights[0].direction), 1, 1e-12);
+  EXPECT_EQ(s.solids.size(), 1u);
+}
+
+TEST(Scene, QualityObjectOverridesItsPreset) {
+  Scene s = parseSceneText(R"({"volume": "a", "quality": {"preset": "draft", "coefficients": 12, "view_steps": 99}})");
+  EXPECT_EQ(s.quality.coefficients, 12);
+  EXPECT_EQ(s.quality.viewSteps, 99);
+  EXPECT_EQ(s.quality.mapSize, qualityPreset("draft").mapSize);
+}
+
+TEST(Scene, CameraMatrixIsCameraToWorldLookingDownMinusZ) {
+  // A camera at (1, 2, 3) turned 90 degrees about +Y: it looks down world -X.
+  Scene s = parseSceneText(R"({"volume": "a", "camera": {"fov_y_deg": 30,
+      "matrix": [0, 0, -1, 0,  0, 1, 0, 0,  1, 0, 0, 0,  1, 2, 3, 1]}})");
+  EXPECT_NEAR(s.camera->forward.x, -1, 1e-12);
+  EXPECT_NEAR(s.camera->up.y, 1, 1e-12);
+  EXPECT_EQ(s.camera->position, glm::dvec3(1, 2, 3));
+}
+
+TEST(Scene, RefusalsNameTheField) {
+  EXPECT_EQ(refusedField(R"({})"), "volume");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "colour": 1})"), "colour");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "camera": {"fov_y_deg": 180}})"), "camera.fov_y_deg");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "camera": {"fov_y_deg": 0}})"), "camera.fov_y_deg");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "camera": {"position": [1, 1, 1], "look_at": [1, 1, 1]}})"), "camera.look_at");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "camera": {"up": [0, 0, 1]}})"), "camera.up");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "camera": {"position": [0, "1", 0]}})"), "camera.position[1]");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "lights": [{"type": "directional", "direction": [0, 0, 0]}]})"),
+            "lights[0].direction");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "lights": [{"type": "point"}]})"), "lights[0].position");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "lights": [{"type": "laser"}]})"), "lights[0].type");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "lights": [{"type": "spot", "position": [0,0,0], "inner_deg": 40, "outer_deg": 30}]})"),
+            "lights[0].inner_deg");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "medium": {"anisotropy": 1}})"), "medium.anisotropy");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "medium": {"albedo": [0.5, 1.5, 0.5]}})"), "medium.albedo[1]");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "medium": {"density_scale": -1}})"), "medium.density_scale");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "solids": [{"type": "box", "min": [0,0,0], "max": [1,0,1]}]})"), "solids[0].max");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "solids": [{"type": "sphere", "center": [0,0,0], "radius": 0}]})"),
+            "solids[0].radius");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": "ultra"})"), "quality");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"coefficients": 10}})"), "quality.coefficients");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"view_steps": 100000}})"), "quality.view_steps");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"map_size": 8}})"), "quality.map_size");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "method": "pathtrace"})"), "method");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "output": {"width": 0}})"), "output.width");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "output": {"width": 8192, "height": 8192}})"), "output.width");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "output": {"format": "jpg"}})"), "output.format");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "output": {"width": 1.5}})"), "output.width");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "background": [0, 0]})"), "background");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "background": [1e400, 0, 0]})"), "scene");  // not JSON: 1e400 overflows
+  EXPECT_EQ(refusedField(R"({"volume": "a",)"), "scene");
+  EXPECT_EQ(refusedField(R"([1, 2])"), "scene");
+}
+
+TEST(Scene, MessagesSayWhatIsAllowed) {
+  try {
+    parseSceneText(R"({"volume": "a", "camera": {"fov_y_deg": 200}})");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "camera.fov_y_deg: must be in (0, 180)");
+  }
+}
+
+}  // namespace
+}  // namespace haze
