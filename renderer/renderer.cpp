@@ -377,7 +377,6 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "transparent", scene.output.transparent ? 1 : 0);
   set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
   set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
-  set(program, "lightSteps", scene.quality.lightSteps);
   set(program, "blockCount", volume.blocks);
   set(program, "maxIterations", scene.quality.viewSteps + 4 * (volume.blocks.x + volume.blocks.y + volume.blocks.z) + 16);
   glBindImageTexture(0, target.name(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);

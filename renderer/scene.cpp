@@ -250,12 +250,8 @@ Scene parseScene(const json& value) {
     const json& lights = r.get("lights");
     if (!lights.is_array()) bad("lights", "must be an array");
     if (lights.size() > Limits::kMaxLights) bad("lights", "at most " + std::to_string(Limits::kMaxLights) + " lights");
+    scene.lights.clear();
     for (size_t i = 0; i < lights.size(); ++i) scene.lights.push_back(readLight(lights[i], "lights[" + std::to_string(i) + "]"));
-  } else {
-    Light sun;  // the SPEC's example light
-    sun.direction = glm::normalize(glm::dvec3(-1, -1, -0.5));
-    sun.intensity = 3;
-    scene.lights.push_back(sun);
   }
   if (r.has("medium")) {
     ObjectReader m(r.get("medium"), "medium");

@@ -70,11 +70,19 @@ struct Output {
   bool half = false;  // exr only: half floats instead of 32-bit floats
 };
 
+// The light a scene without a "lights" key gets: the SPEC example's sun.
+inline Light defaultLight() {
+  Light sun;
+  sun.direction = glm::normalize(glm::dvec3(-1, -1, -0.5));
+  sun.intensity = 3;
+  return sun;
+}
+
 struct Scene {
   std::string volume;
   std::string grid;  // empty: the loader's default choice
   std::optional<Camera> camera;  // absent: framed on the volume (see frameCamera)
-  std::vector<Light> lights;
+  std::vector<Light> lights{defaultLight()};
   double densityScale = 1;
   glm::dvec3 albedo{0.9};
   double anisotropy = 0;

@@ -1,5 +1,13 @@
-// Camera pass: one view ray per pixel through solids and the medium. The light reaching each
-// sample comes from the AFM (METHOD_AFM) or from a light march toward each light (METHOD_DUAL).
+// Camera pass: one view ray per pixel through solids and the medium. The light's optical depth
+// at each sample comes from the AFM (METHOD_AFM) or from a light march (METHOD_DUAL).
+//
+// Per view step [t, t + dt] sigma is taken constant (its midpoint value) and each light's
+// optical depth tau_l linear between the step's ends, so the step's in-scattering integral is
+// exact under those assumptions:
+//   int_0^dt sigma e^(-sigma s) e^(-(tau_a + k s)) ds = sigma dt e^(-tau_a) phi((sigma + k) dt),
+// with k = (tau_b - tau_a) / dt and phi(u) = (1 - e^(-u)) / u. It reduces to the usual
+// albedo (1 - e^(-sigma dt)) when tau_l is constant, and stays right in media so dense that
+// the light is extinguished within one step (the lit skin of the medium).
 #include "common.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -16,20 +24,22 @@ uniform vec3 background;
 uniform int transparent;
 uniform float viewStepWorld;
 uniform float lightStepWorld;  // dual
-uniform int lightSteps;        // dual
 uniform ivec3 blockCount;
 uniform int maxIterations;
+
+const float TAU_MAX = 80.0;  // optical depths are clamped here: e^-80 is 0 for any output
 
 #ifdef METHOD_AFM
 layout(binding = 2) uniform sampler2DArray lightMaps[MAX_LIGHTS];
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAX_LIGHTS];
 
-// Optical depth at depth s reconstructed from one map texel.
+// Optical depth at depth s reconstructed from one map texel: 0 before Kstart, the cosine
+// series on [Kstart, Kcut], then a straight continuation at the extinction found at Kcut.
 float texelOpticalDepth(int i, ivec3 texel, int coefficientCount, float s) {
-  vec4 range = texelFetch(lightMaps[i], texel, 0);  // Kin, Kcut, tau(Kcut)
+  vec4 range = texelFetch(lightMaps[i], texel, 0);  // Kstart, Kcut, tau(Kcut), sigma(Kcut)
   if (s <= range.x || !(range.y > range.x)) return 0.0;
   float x01 = (s - range.x) / (range.y - range.x);
-  if (x01 >= 1.0) return range.z;
+  if (x01 >= 1.0) return min(range.z + range.w * (s - range.y), TAU_MAX);
   // Chebyshev recurrence: cCur = cos(k pi x), starting at k = 0 with cos(-pi x) before it.
   float c1 = cos(PI * x01), cPrev = c1, cCur = 1.0;
   float tau = 0.0;
@@ -45,12 +55,14 @@ float texelOpticalDepth(int i, ivec3 texel, int coefficientCount, float s) {
   return clamp(tau, 0.0, range.z);
 }
 
-// Transmittance from x toward light i, read from its map; 1 where x is outside the map.
-// Each texel's function is reconstructed before blending: texels cover different [Kin, Kcut]
-// ranges, so blending their coefficients would mix unrelated functions.
-float lightTransmittance(int i, vec3 x, bool inMap, vec3 uvFace, float s) {
-  if (!inMap) return 1.0;
+// Optical depth from x toward light i, read from its map (0 outside it). The four nearest
+// texels are reconstructed, then their transmittances blended: texels cover different
+// [Kstart, Kcut] ranges, so blending their coefficients would mix unrelated functions.
+float lightOpticalDepth(int i, vec3 x) {
   LightData L = lights[i];
+  vec3 uvFace;
+  float s, texelWorld;
+  if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
   int size = int(L.map.y);
   int coefficientCount = int(L.map.z);
   int layer = int(uvFace.z) * layersPerFace(L);
@@ -65,59 +77,56 @@ float lightTransmittance(int i, vec3 x, bool inMap, vec3 uvFace, float s) {
     ivec3 texel = ivec3(clamp(base + offset, ivec2(0), ivec2(size - 1)), layer);
     transmittance += weight * exp(-texelOpticalDepth(i, texel, coefficientCount, s));
   }
-  return transmittance;
+  return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
 }
 
-// Visibility of light i from x through the solids: the shadow map inside its footprint, an
-// exact ray cast outside it. `normal` offsets surface points against self-shadowing.
-float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance, bool inMap, vec3 uvFace, float s,
-                      float texelWorld) {
+// Visibility of light i through the solids: the shadow map inside its footprint, an exact
+// ray cast outside it. Surface points (normal != 0) look up a texel and a half off the surface.
+float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
   if (solidCount == 0) return 1.0;
+  LightData L = lights[i];
+  vec3 uvFace;
+  float s, texelWorld;
+  bool inMap = mapCoord(L, x, uvFace, s, texelWorld);
+  if (inMap && dot(normal, normal) > 0.0) inMap = mapCoord(L, x + normal * 1.5 * texelWorld, uvFace, s, texelWorld);
   if (!inMap) {
     vec3 n, a;
-    vec3 start = x + normal * sceneEpsilon * 10.0;
-    return solidHit(start, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
+    return solidHit(x + normal * sceneEpsilon * 10.0, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
   }
   vec2 size = vec2(textureSize(shadowMaps[i], 0).xy);
   float depth = texelFetch(shadowMaps[i], ivec3(min(uvFace.xy * size, size - 1.0), uvFace.z), 0).r;
   return s <= depth + 2.0 * texelWorld ? 1.0 : 0.0;
 }
-#endif
 
-// Arriving light from light i at x, times its transmittance and visibility (no phase).
-vec3 incidentLight(int i, vec3 x, vec3 normal, out vec3 toLight) {
-  float distance;
-  vec3 E = lightArrival(i, x, toLight, distance);
-  if (all(equal(E, vec3(0.0)))) return E;
-#ifdef METHOD_AFM
-  vec3 uvFace;
-  float s, texelWorld;
-  // Surface points look up the map a little off the surface, against acne.
-  vec3 probe = x;
-  bool inMap = mapCoord(lights[i], probe, uvFace, s, texelWorld);
-  if (dot(normal, normal) > 0.0) {
-    probe = x + normal * 1.5 * texelWorld;
-    inMap = mapCoord(lights[i], probe, uvFace, s, texelWorld);
-  }
-  float visibility = lightVisibility(i, probe, normal, toLight, distance, inMap, uvFace, s, texelWorld);
-  if (visibility == 0.0) return vec3(0.0);
-  return E * visibility * lightTransmittance(i, probe, inMap, uvFace, s);
 #else
-  vec3 n, a;
-  vec3 start = x + normal * sceneEpsilon * 10.0;
-  if (solidCount > 0 && solidHit(start, toLight, sceneEpsilon, distance, n, a) < distance) return vec3(0.0);
-  vec2 box = boxInterval(start, toLight);
-  float tEnd = min(box.y, distance);
-  float tStart = max(box.x, 0.0);
-  if (!(tEnd > tStart)) return E;
-  vec3 ov = (voxelFromLocal * vec4(start, 1.0)).xyz;
+
+// Optical depth from x toward light i by a light march (the classical dual ray marching).
+float lightOpticalDepth(int i, vec3 x) {
+  vec3 toLight;
+  float distance;
+  lightArrival(i, x, toLight, distance);
+  vec2 box = boxInterval(x, toLight);
+  float tStart = max(box.x, 0.0), tEnd = min(box.y, distance);
+  if (!(tEnd > tStart)) return 0.0;
+  vec3 ov = (voxelFromLocal * vec4(x, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * toLight;
   int steps = max(1, int(ceil((tEnd - tStart) / lightStepWorld)));
   float dt = (tEnd - tStart) / float(steps);
   float tau = 0.0;
   for (int m = 0; m < steps; ++m) tau += sigmaAtVoxel(ov + (tStart + (float(m) + 0.5) * dt) * dv);
-  return E * exp(-tau * dt);
+  return min(tau * dt, TAU_MAX);
+}
+
+float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
+  if (solidCount == 0) return 1.0;
+  vec3 n, a;
+  return solidHit(x + normal * sceneEpsilon * 10.0, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
+}
 #endif
+
+// (1 - e^-u) / u, stable near 0.
+float phi(float u) {
+  return abs(u) < 1e-3 ? 1.0 - 0.5 * u + u * u / 6.0 : (1.0 - exp(-u)) / u;
 }
 
 // Exit parameter of the empty-space block containing voxel position v (ray ov + t dv).
@@ -143,7 +152,7 @@ void main() {
   float tSolid = solidHit(origin, dir, 0.0, 1e30, solidNormal, solidAlbedo);
   bool hitSolid = tSolid < 1e30;
 
-  // Medium: march [t0, t1] with exact per-step integration, skipping empty blocks.
+  // Medium: march [t0, t1], skipping empty blocks, stopping once the view is opaque.
   vec2 box = boxInterval(origin, dir);
   float t0 = max(box.x, 0.0), t1 = min(box.y, tSolid);
   vec3 radiance = vec3(0.0);
@@ -151,29 +160,44 @@ void main() {
   if (t1 > t0) {
     vec3 ov = (voxelFromLocal * vec4(origin, 1.0)).xyz;
     vec3 dv = mat3(voxelFromLocal) * dir;
+    float tauStart[MAX_LIGHTS];
+    bool haveStart = false;  // tauStart holds the depths at t
     float t = t0;
     for (int iteration = 0; iteration < maxIterations && t < t1 && viewT > 1e-4; ++iteration) {
       vec3 v = ov + t * dv;
       ivec3 block = clamp(ivec3(floor(v / float(BLOCK))), ivec3(0), blockCount - 1);
       if (texelFetch(blockMaxTex, block, 0).r == 0.0) {
         t = max(blockExit(ov, dv, v), t) + 1e-4 * viewStepWorld;
+        haveStart = false;
         continue;
       }
       float dt = min(viewStepWorld, t1 - t);
-      vec3 x = origin + (t + 0.5 * dt) * dir;
       float sigma = sigmaAtVoxel(ov + (t + 0.5 * dt) * dv);
-      t += dt;
-      if (sigma <= 0.0) continue;
+      if (sigma <= 0.0) {
+        t += dt;
+        haveStart = false;
+        continue;
+      }
+      if (!haveStart)
+        for (int i = 0; i < lightCount; ++i) tauStart[i] = lightOpticalDepth(i, origin + t * dir);
+      vec3 x = origin + (t + 0.5 * dt) * dir;
       vec3 inScatter = vec3(0.0);
       for (int i = 0; i < lightCount; ++i) {
         vec3 toLight;
-        vec3 incident = incidentLight(i, x, vec3(0.0), toLight);
-        inScatter += incident * henyeyGreenstein(dot(-toLight, -dir), anisotropy);
+        float distance;
+        vec3 E = lightArrival(i, x, toLight, distance);
+        float tauEnd = lightOpticalDepth(i, origin + (t + dt) * dir);
+        float u = max(sigma * dt + (tauEnd - tauStart[i]), -TAU_MAX);
+        float stepWeight = sigma * dt * exp(-tauStart[i]) * phi(u);
+        tauStart[i] = tauEnd;
+        if (all(equal(E, vec3(0.0)))) continue;
+        inScatter += E * henyeyGreenstein(dot(-toLight, -dir), anisotropy) * stepWeight *
+                     lightVisibility(i, x, vec3(0.0), toLight, distance);
       }
-      // Exact over the step for constant sigma: integral of sigma_s e^(-sigma s) = albedo (1 - e^(-sigma dt)).
-      float absorbed = oneMinusExp(sigma * dt);
-      radiance += viewT * albedo * inScatter * absorbed;
-      viewT *= 1.0 - absorbed;
+      haveStart = true;
+      radiance += viewT * albedo * inScatter;
+      viewT *= exp(-sigma * dt);
+      t += dt;
     }
   }
 
@@ -186,8 +210,13 @@ void main() {
     vec3 shaded = vec3(0.0);
     for (int i = 0; i < lightCount; ++i) {
       vec3 toLight;
-      vec3 incident = incidentLight(i, x, n, toLight);
-      shaded += incident * max(0.0, dot(n, toLight));
+      float distance;
+      vec3 E = lightArrival(i, x, toLight, distance);
+      float cosine = max(0.0, dot(n, toLight));
+      if (cosine == 0.0) continue;
+      float visibility = lightVisibility(i, x, n, toLight, distance);
+      if (visibility == 0.0) continue;
+      shaded += E * cosine * exp(-lightOpticalDepth(i, x + n * sceneEpsilon * 10.0));
     }
     behind = solidAlbedo / PI * shaded;
     alpha = 1.0;

@@ -1,9 +1,9 @@
 // AFM light pass: per map texel, the optical depth tau(s) of the light ray through the medium,
 // projected onto DCT-II cosines over [Kstart, Kcut]: Kstart is where the medium starts
 // along the ray (not the box face), and Kcut is where tau passes TAU_CUT (beyond it
-// the light is treated as extinguished, like a shadow-map test) or the box exit, so the
+// tau continues at the extinction found there, like a shadow-map test with a slope) or the box exit, so the
 // cosines only have to fit the soft part of the function. Layer 0 of each face holds
-// (Kstart, Kcut, tau at Kcut, 0); layers 1.. hold the coefficients, four per layer.
+// (Kstart, Kcut, tau at Kcut, sigma at Kcut); layers 1.. hold the coefficients, four per layer.
 #include "common.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
@@ -39,13 +39,27 @@ void main() {
 
   // 1. Find Kstart, where the medium starts, and Kcut: march [Kin, Kout] until tau reaches TAU_CUT.
   float dt = (kout - kin) / float(lightSteps);
-  float tau = 0.0, kstart = kout, kcut = kout;
+  float tau = 0.0, kstart = kout, kcut = kout, sigmaCut = 0.0;
   for (int m = 0; m < lightSteps; ++m) {
     float dtau = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
     if (dtau > 0.0 && kstart == kout) kstart = kin + max(float(m) - 0.5, 0.0) * dt;
     if (tau + dtau >= TAU_CUT) {
-      kcut = kin + (float(m) + (TAU_CUT - tau) / dtau) * dt;
-      break;
+      // Locate the cut within this step on a finer grid: dense media pass TAU_CUT in a
+      // fraction of a step, and the extinction there continues tau beyond Kcut.
+      const int SUBSTEPS = 16;
+      float subDt = dt / float(SUBSTEPS);
+      float subStart = kin + float(m) * dt;
+      for (int n = 0; n < SUBSTEPS; ++n) {
+        float sigma = sigmaAtVoxel(ov + (subStart + (float(n) + 0.5) * subDt) * dv);
+        if (sigma > 0.0 && tau + sigma * subDt >= TAU_CUT) {
+          kcut = subStart + (float(n) + (TAU_CUT - tau) / (sigma * subDt)) * subDt;
+          sigmaCut = sigma;
+          break;
+        }
+        tau += sigma * subDt;
+      }
+      if (sigmaCut > 0.0) break;
+      continue;  // the finer grid did not reach TAU_CUT here: tau holds its sum
     }
     tau += dtau;
   }
@@ -69,7 +83,7 @@ void main() {
     }
   }
   float norm = 2.0 / float(lightSteps);
-  imageStore(mapImage, ivec3(texel.xy, base), vec4(kin, kcut, tau, 0.0));
+  imageStore(mapImage, ivec3(texel.xy, base), vec4(kin, kcut, tau, sigmaCut));
   for (int j = 0; j < coefficientCount / 4; ++j)
     imageStore(mapImage, ivec3(texel.xy, base + 1 + j),
                norm * vec4(coefficients[4 * j], coefficients[4 * j + 1], coefficients[4 * j + 2], coefficients[4 * j + 3]));

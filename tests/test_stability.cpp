@@ -1,1 +1,185 @@
+// Stiff and extreme cases, in both methods: every pixel finite, radiance >= 0, alpha in [0, 1],
+// and afm still close to dual where the case allows a comparison.
+#include <cstdlib>
+#include <iostream>
+
+#include <glm/gtc/matrix_transform.hpp>
+
 #include "support.h"
+
+namespace haze::test {
+namespace {
+
+std::filesystem::path cube(int n, double h, const std::string& name = "") {
+  GridSpec spec;
+  spec.max = glm::ivec3(n - 1);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
+  return writeVdb(name.empty() ? "cube" + std::to_string(n) + ".vdb" : name, {spec});
+}
+
+Scene smallScene() {
+  Scene scene;
+  scene.quality = qualityPreset("draft");
+  scene.output.width = 48;
+  scene.output.height = 27;
+  return scene;
+}
+
+Light pointLight(glm::dvec3 position, double intensity = 1) {
+  Light light;
+  light.type = LightType::Point;
+  light.position = position;
+  light.intensity = intensity;
+  return light;
+}
+
+// Renders with both methods at the scene's quality and with dual at fine steps (the
+// reference), checks every pixel of each, and checks that afm is no further from the reference
+// than dual at the same quality is (the view steps dominate both errors on stiff cases).
+// Returns afm's relative RMSE against dual at the same quality: the difference the map makes.
+double checkBoth(const std::filesystem::path& file, Scene scene, const std::string& name) {
+  scene.method = Method::Afm;
+  Image afm = renderFile(file, scene);
+  scene.method = Method::Dual;
+  Image dual = renderFile(file, scene);
+  scene.quality.lightSteps = scene.quality.viewSteps = 1024;
+  Image reference = renderFile(file, scene);
+  EXPECT_EQ(invalidPixels(afm), 0) << name << " (afm)";
+  EXPECT_EQ(invalidPixels(dual), 0) << name << " (dual)";
+  EXPECT_EQ(invalidPixels(reference), 0) << name << " (reference)";
+  double error = relativeRmse(afm, dual);
+  double afmError = relativeRmse(afm, reference), dualError = relativeRmse(dual, reference);
+  std::cout << name << ": relative RMSE of afm against dual " << error << "; against fine dual: afm " << afmError
+            << ", dual " << dualError << "\n";
+  EXPECT_LE(afmError, 1.25 * dualError + 0.01) << name;
+  if (testing::Test::HasFailure() || std::getenv("HAZE_SAVE_IMAGES")) saveImages("stability-" + name, afm, &dual);
+  return error;
+}
+
+TEST(Stability, VeryDenseMedium) {
+  Scene scene = smallScene();
+  scene.densityScale = 1e4;
+  // Only the lit skin of the cube scatters, far thinner than a step: the coarse light march
+  // and the map's cut each approximate it differently, so only the check against the
+  // reference applies.
+  checkBoth(cube(16, 1.0 / 16), scene, "dense");
+}
+
+TEST(Stability, ExtremeAnisotropy) {
+  for (double g : {0.99, -0.99}) {
+    Scene scene = smallScene();
+    scene.anisotropy = g;
+    scene.densityScale = 2;
+    Light light;
+    light.direction = glm::normalize(glm::dvec3(0.2, 0.1, -1));  // toward the camera's view for g > 0
+    scene.lights = {light};
+    EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "anisotropy"), 0.05) << g;
+  }
+}
+
+TEST(Stability, LightGrazingTheBox) {
+  Scene scene = smallScene();
+  scene.densityScale = 3;
+  Light light;
+  light.direction = {1, 0, 0};  // exactly parallel to four faces
+  scene.lights = {light};
+  EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "grazing"), 0.05);
+}
+
+TEST(Stability, PointLightAndCameraInsideTheVolume) {
+  Scene scene = smallScene();
+  scene.densityScale = 1;
+  const double centre = 0.5 - 0.5 / 16;
+  scene.lights = {pointLight(glm::dvec3(centre), 0.2)};
+  Camera camera;
+  camera.position = glm::dvec3(centre, centre, centre + 0.2);
+  camera.forward = {0, 0, -1};
+  camera.fovYDeg = 90;
+  scene.camera = camera;
+  EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "inside"), 0.1);
+  // The light exactly at the camera.
+  scene.lights = {pointLight(camera.position, 0.2)};
+  EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "light-at-camera"), 0.1);
+}
+
+TEST(Stability, OneVoxelGrid) {
+  GridSpec spec;
+  spec.value = [](glm::ivec3) { return 50.0f; };
+  auto file = writeVdb("one.vdb", {spec});
+  Scene scene = smallScene();
+  EXPECT_LT(checkBoth(file, scene, "one-voxel"), 0.05);
+}
+
+TEST(Stability, EmptyGridRendersTheBackground) {
+  Scene scene = smallScene();
+  scene.background = {0.1, 0.2, 0.3};
+  for (Method method : {Method::Afm, Method::Dual}) {
+    scene.method = method;
+    Image image = renderFile(dataDir() / "Housz_HSim_test.vdb", scene);
+    for (std::size_t i = 0; i < image.rgba.size(); i += 4) {
+      ASSERT_EQ(image.rgba[i], 0.1f);
+      ASSERT_EQ(image.rgba[i + 3], 1.0f);
+    }
+  }
+}
+
+TEST(Stability, SharpDensityStep) {
+  // Optical depth 50 across the first tenth of the ray, then a soft tail: a step the DCT
+  // cannot fit, so the map's cut at TAU_CUT has to carry it.
+  const int n = 40;
+  const double h = 1.0 / n;
+  GridSpec spec;
+  spec.max = glm::ivec3(n - 1);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
+  spec.value = [](glm::ivec3 i) { return i.x < 4 ? 500.0f : 0.5f; };  // 4 voxels: 500 * 0.1 = 50
+  auto file = writeVdb("step.vdb", {spec});
+  Scene scene = smallScene();
+  Light light;
+  light.direction = {1, 0, 0};  // through the step first
+  scene.lights = {light};
+  Camera camera;
+  camera.position = {-1.5, 0.5, 2.5};  // sees the lit face of the step and the shadowed rest
+  camera.forward = glm::normalize(glm::dvec3(0.5, 0.5, 0.5) - camera.position);
+  camera.fovYDeg = 35;
+  scene.camera = camera;
+  EXPECT_LT(checkBoth(file, scene, "step"), 0.1);
+}
+
+TEST(Stability, SolidsSpotLightsAndSeveralLights) {
+  Scene scene = smallScene();
+  scene.densityScale = 2;
+  Solid floor;
+  floor.type = SolidType::Plane;
+  floor.a = {0, -0.2, 0};
+  floor.b = {0, 1, 0};
+  Solid ball;
+  ball.type = SolidType::Sphere;
+  ball.a = {1.2, 0.2, 0.5};
+  ball.radius = 0.3;
+  Solid block;
+  block.type = SolidType::Box;
+  block.a = {-0.8, -0.2, 0.2};
+  block.b = {-0.3, 0.4, 0.7};
+  scene.solids = {floor, ball, block};
+  Light sun;
+  sun.direction = glm::normalize(glm::dvec3(-0.5, -1, -0.3));
+  Light spot = pointLight({0.5, 2.5, 0.5}, 6);
+  spot.type = LightType::Spot;
+  spot.direction = {0, -1, 0};
+  spot.innerDeg = 15;
+  spot.outerDeg = 25;
+  scene.lights = {sun, spot};
+  Camera camera;
+  camera.position = {0.5, 1.5, 4};
+  camera.forward = glm::normalize(glm::dvec3(0, -1.2, -3.5));
+  camera.up = glm::normalize(glm::cross(glm::cross(camera.forward, glm::dvec3(0, 1, 0)), camera.forward));
+  camera.fovYDeg = 50;
+  scene.camera = camera;
+  scene.output.width = 96;
+  scene.output.height = 54;
+  // The shadow map's texels blur shadow edges that dual traces exactly.
+  EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "solids"), 0.1);
+}
+
+}  // namespace
+}  // namespace haze::test
