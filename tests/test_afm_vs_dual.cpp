@@ -15,7 +15,9 @@ struct RealCase {
   double tolerance;  // relative RMSE of linear radiance, afm (preview map) against dual
 };
 
-std::ostream& operator<<(std::ostream& out, const RealCase& c) { return out << c.file; }
+std::ostream& operator<<(std::ostream& out, const RealCase& c) {
+  return out << c.file << (c.light == LightType::Point ? " point light" : " directional light");
+}
 
 class AfmAgainstDual : public testing::TestWithParam<RealCase> {};
 

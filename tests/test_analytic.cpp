@@ -1,6 +1,7 @@
 // Closed-form cases: a homogeneous box's alpha, single scattering in a homogeneous slab, and
 // a zero density scale. Both methods must match to the stated tolerances.
 #include <cmath>
+#include <ostream>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -73,6 +74,10 @@ struct SlabCase {
   double angleDeg, sigma, g;
 };
 
+std::ostream& operator<<(std::ostream& out, const SlabCase& c) {
+  return out << "angle " << c.angleDeg << ", sigma " << c.sigma << ", g " << c.g;
+}
+
 class SlabScattering : public testing::TestWithParam<SlabCase> {};
 
 TEST_P(SlabScattering, MatchesClosedFormWithinOnePercent) {
@@ -99,7 +104,7 @@ TEST_P(SlabScattering, MatchesClosedFormWithinOnePercent) {
     camera.forward = {0, 0, -1};
     camera.fovYDeg = 1;
     scene.camera = camera;
-    scene.quality = qualityPreset("final");
+    scene.quality = {"final", 128, 32, 256, 512};  // a homogeneous slab needs no map resolution
     scene.output.width = scene.output.height = 1;
     Image image = renderFile(file, scene);
     // Thickness: 8 voxels with half-voxel ramps on both faces = 8 h = 1.
