@@ -15,6 +15,7 @@ namespace haze {
 namespace {
 
 constexpr int kMaxLights = Limits::kMaxLights;  // sampler arrays in camera.comp
+static_assert(kMaxLights == 8, "camera.comp keeps the march state of 8 lights in two RGBA images");
 constexpr int kBlock = 8;                       // empty-space block edge, in voxels
 
 struct SolidGpu {
@@ -141,7 +142,6 @@ void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, con
   }
   g.localFromLight = glm::inverse(g.lightFromLocal);
   g.map.y = float(scene.quality.mapSize);
-  g.map.z = float(scene.quality.coefficients);
 }
 
 void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer) {
@@ -188,13 +188,25 @@ Renderer::Renderer() {
   if (units < 2 + 2 * kMaxLights)
     throw Error(ErrorCode::GpuUnavailable, "", "the GL implementation offers " + std::to_string(units) +
                                                    " compute texture units; Haze needs " + std::to_string(2 + 2 * kMaxLights));
-  const std::string common = "#define BLOCK " + std::to_string(kBlock) + "\n#define MAX_LIGHTS " +
-                             std::to_string(kMaxLights) +
-                             "\n#define SHADOW_MAP_BINDING " + std::to_string(2 + kMaxLights) + "\n";
-  lightProgram_ = buildComputeProgram("light_map.comp", common);
-  shadowProgram_ = buildComputeProgram("shadow_map.comp", common);
-  afmProgram_ = buildComputeProgram("camera.comp", common + "#define METHOD_AFM 1\n");
-  dualProgram_ = buildComputeProgram("camera.comp", common + "#define METHOD_DUAL 1\n");
+  defines_ = "#define BLOCK " + std::to_string(kBlock) + "\n#define MAX_LIGHTS " + std::to_string(kMaxLights) +
+             "\n#define SHADOW_MAP_BINDING " + std::to_string(2 + kMaxLights) + "\n";
+  shadowProgram_ = buildComputeProgram("shadow_map.comp", defines_);
+  dualProgram_ = buildComputeProgram("camera.comp", defines_ + "#define METHOD_DUAL 1\n");
+}
+
+const Program& Renderer::lightProgram(int coefficients) const {
+  auto [it, added] = lightPrograms_.try_emplace(coefficients);
+  if (added)
+    it->second = buildComputeProgram("light_map.comp", defines_ + "#define COEFFICIENTS " + std::to_string(coefficients) + "\n");
+  return it->second;
+}
+
+const Program& Renderer::afmProgram(int coefficients) const {
+  auto [it, added] = afmPrograms_.try_emplace(coefficients);
+  if (added)
+    it->second = buildComputeProgram("camera.comp", defines_ + "#define METHOD_AFM 1\n#define COEFFICIENTS " +
+                                                        std::to_string(coefficients) + "\n");
+  return it->second;
 }
 
 GpuVolume Renderer::upload(const Volume& volume) const {
@@ -280,11 +292,8 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
   Stopwatch lightClock;
   map.coefficients = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(map.coefficients.name(), 1, GL_RGBA32F, size, size, layers);
-  glTextureParameteri(map.coefficients.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(map.coefficients.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTextureParameteri(map.coefficients.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(map.coefficients.name(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  GLuint program = lightProgram_.name();
+  map.coefficientCount = scene.quality.coefficients;
+  GLuint program = lightProgram(scene.quality.coefficients).name();
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
@@ -323,6 +332,9 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const bool afm = scene.method == Method::Afm;
   if (afm && maps.size() != scene.lights.size())
     throw Error(ErrorCode::Internal, "", "render: one light map per light is required for afm");
+  for (const LightMap* map : maps)
+    if (afm && map->coefficientCount != scene.quality.coefficients)
+      throw Error(ErrorCode::Internal, "", "render: a light map was built with other coefficients than the scene's");
   Stopwatch cameraClock;
   Camera camera = scene.camera.value_or(Camera{});
   if (!scene.camera && !volume.empty) {
@@ -354,7 +366,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const int width = scene.output.width, height = scene.output.height;
   Texture target = createTexture(GL_TEXTURE_2D);
   glTextureStorage2D(target.name(), 1, GL_RGBA32F, width, height);
-  GLuint program = afm ? afmProgram_.name() : dualProgram_.name();
+  GLuint program = afm ? afmProgram(scene.quality.coefficients).name() : dualProgram_.name();
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   if (afm)
@@ -378,9 +390,36 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
   set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
   set(program, "blockCount", volume.blocks);
-  set(program, "maxIterations", scene.quality.viewSteps + 4 * (volume.blocks.x + volume.blocks.y + volume.blocks.z) + 16);
   glBindImageTexture(0, target.name(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-  glDispatchCompute(groups(width, 8), groups(height, 8), 1);
+  std::vector<Texture> marchState;
+  for (GLuint unit = 1; unit <= 4; ++unit) {
+    marchState.push_back(createTexture(GL_TEXTURE_2D));
+    glTextureStorage2D(marchState.back().name(), 1, GL_RGBA32F, width, height);
+    glBindImageTexture(unit, marchState.back().name(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
+  }
+
+  // Chunks of the march per dispatch, so no invocation runs more than kLoopBudget loop
+  // iterations (llvmpipe stops a shader's loops after 65535 in all; see camera.comp).
+  constexpr long kLoopBudget = 32768;
+  const long lightLoops = long(scene.lights.size()), solidLoops = long(scene.solids.size());
+  const long perStep = afm ? 1 + lightLoops * (6 + solidLoops)
+                           : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + solidLoops + 2);
+  const int chunkIterations = int(std::max(1L, kLoopBudget / perStep));
+  const int maxIterations = 2 * scene.quality.viewSteps + 16;  // each iteration advances >= half a step
+  const int chunks = (maxIterations + chunkIterations - 1) / chunkIterations;
+  set(program, "chunkIterations", chunkIterations);
+  // Tiles keep each dispatch short (GPU watchdogs) and let llvmpipe spread them over cores.
+  constexpr int kTile = 64;
+  for (int chunk = 0; chunk < chunks; ++chunk) {
+    set(program, "firstChunk", chunk == 0 ? 1 : 0);
+    set(program, "lastChunk", chunk == chunks - 1 ? 1 : 0);
+    for (int y = 0; y < height; y += kTile)
+      for (int x = 0; x < width; x += kTile) {
+        set(program, "tileOrigin", glm::ivec2(x, y));
+        glDispatchCompute(groups(std::min(kTile, width - x), 8), groups(std::min(kTile, height - y), 8), 1);
+      }
+    glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+  }
   glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
   glFinish();
   times.add("camera", cameraClock.ms());

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -56,6 +57,7 @@ struct LightMap {
   Texture coefficients;  // 2D array, RGBA32F: per face (Kin, Kcut, tau) then coefficients/4 layers
   Texture shadow;        // 2D array, R32F, one layer per face; empty without solids
   LightGpu projection;   // radiance left zero: it does not change the map
+  int coefficientCount = 0;
   std::uint64_t bytes = 0;
 };
 
@@ -74,7 +76,14 @@ class Renderer {
   Image renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times) const;
 
  private:
-  Program lightProgram_, shadowProgram_, afmProgram_, dualProgram_;
+  // The light and afm camera programs are compiled per coefficient count (a compile-time
+  // constant, so their loops unroll into registers), on first use.
+  const Program& lightProgram(int coefficients) const;
+  const Program& afmProgram(int coefficients) const;
+
+  std::string defines_;
+  Program shadowProgram_, dualProgram_;
+  mutable std::map<int, Program> lightPrograms_, afmPrograms_;
 };
 
 }  // namespace haze

@@ -17,6 +17,7 @@ uniform vec3 cameraPosition;  // local frame
 uniform vec3 cameraForward, cameraRight, cameraUp;
 uniform float tanHalfFovY;
 uniform ivec2 imageSize;
+uniform ivec2 tileOrigin;  // this dispatch's first pixel
 uniform int lightCount;
 uniform vec3 albedo;
 uniform float anisotropy;
@@ -25,7 +26,6 @@ uniform int transparent;
 uniform float viewStepWorld;
 uniform float lightStepWorld;  // dual
 uniform ivec3 blockCount;
-uniform int maxIterations;
 
 const float TAU_MAX = 80.0;  // optical depths are clamped here: e^-80 is 0 for any output
 
@@ -35,7 +35,7 @@ layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAX_LIGHT
 
 // Optical depth at depth s reconstructed from one map texel: 0 before Kstart, the cosine
 // series on [Kstart, Kcut], then a straight continuation at the extinction found at Kcut.
-float texelOpticalDepth(int i, ivec3 texel, int coefficientCount, float s) {
+float texelOpticalDepth(int i, ivec3 texel, float s) {
   vec4 range = texelFetch(lightMaps[i], texel, 0);  // Kstart, Kcut, tau(Kcut), sigma(Kcut)
   if (s <= range.x || !(range.y > range.x)) return 0.0;
   float x01 = (s - range.x) / (range.y - range.x);
@@ -43,7 +43,7 @@ float texelOpticalDepth(int i, ivec3 texel, int coefficientCount, float s) {
   // Chebyshev recurrence: cCur = cos(k pi x), starting at k = 0 with cos(-pi x) before it.
   float c1 = cos(PI * x01), cPrev = c1, cCur = 1.0;
   float tau = 0.0;
-  for (int j = 0; j < coefficientCount / 4; ++j) {
+  for (int j = 0; j < COEFFICIENTS / 4; ++j) {
     vec4 c = texelFetch(lightMaps[i], texel + ivec3(0, 0, 1 + j), 0);
     for (int k = 0; k < 4; ++k) {
       tau += c[k] * cCur * (j + k == 0 ? 0.5 : 1.0);
@@ -64,8 +64,7 @@ float lightOpticalDepth(int i, vec3 x) {
   float s, texelWorld;
   if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
   int size = int(L.map.y);
-  int coefficientCount = int(L.map.z);
-  int layer = int(uvFace.z) * layersPerFace(L);
+  int layer = int(uvFace.z) * LAYERS_PER_FACE;
   vec2 texelPos = uvFace.xy * float(size) - 0.5;
   ivec2 base = ivec2(floor(texelPos));
   vec2 w = texelPos - vec2(base);
@@ -75,7 +74,7 @@ float lightOpticalDepth(int i, vec3 x) {
     float weight = (offset.x == 1 ? w.x : 1.0 - w.x) * (offset.y == 1 ? w.y : 1.0 - w.y);
     if (weight == 0.0) continue;
     ivec3 texel = ivec3(clamp(base + offset, ivec2(0), ivec2(size - 1)), layer);
-    transmittance += weight * exp(-texelOpticalDepth(i, texel, coefficientCount, s));
+    transmittance += weight * exp(-texelOpticalDepth(i, texel, s));
   }
   return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
 }
@@ -113,7 +112,10 @@ float lightOpticalDepth(int i, vec3 x) {
   int steps = max(1, int(ceil((tEnd - tStart) / lightStepWorld)));
   float dt = (tEnd - tStart) / float(steps);
   float tau = 0.0;
-  for (int m = 0; m < steps; ++m) tau += sigmaAtVoxel(ov + (tStart + (float(m) + 0.5) * dt) * dv);
+  // Four samples per iteration: llvmpipe's loop budget (see main) counts iterations.
+  for (int m = 0; m < steps; m += 4)
+    for (int j = 0; j < 4; ++j)
+      if (m + j < steps) tau += sigmaAtVoxel(ov + (tStart + (float(m + j) + 0.5) * dt) * dv);
   return min(tau * dt, TAU_MAX);
 }
 
@@ -137,8 +139,19 @@ float blockExit(vec3 ov, vec3 dv, vec3 v) {
   return min(min(tExit.x, tExit.y), tExit.z);
 }
 
+// The march runs in chunks of at most chunkIterations steps per dispatch, its state kept in
+// images between dispatches: llvmpipe ends any invocation after 65535 loop iterations in all
+// (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop of a shader), which a fine dual march
+// exceeds, and short dispatches also stay clear of GPU watchdogs.
+layout(rgba32f, binding = 1) uniform image2D marchState;    // radiance rgb, view transmittance
+layout(rgba32f, binding = 2) uniform image2D marchRange;    // t, t1, tauStart valid, done
+layout(rgba32f, binding = 3) uniform image2D lightDepthsA;  // tauStart of lights 0-3
+layout(rgba32f, binding = 4) uniform image2D lightDepthsB;  // tauStart of lights 4-7
+uniform int firstChunk, lastChunk;
+uniform int chunkIterations;
+
 void main() {
-  ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+  ivec2 pixel = tileOrigin + ivec2(gl_GlobalInvocationID.xy);
   if (pixel.x >= imageSize.x || pixel.y >= imageSize.y) return;
 
   // Pinhole ray through the pixel centre; row 0 is the top of the image.
@@ -147,64 +160,87 @@ void main() {
   vec3 dir = normalize(cameraForward + tanHalfFovY * (ndc.x * aspect * cameraRight - ndc.y * cameraUp));
   vec3 origin = cameraPosition;
 
-  // Solids bound the view ray.
-  vec3 solidNormal, solidAlbedo;
-  float tSolid = solidHit(origin, dir, 0.0, 1e30, solidNormal, solidAlbedo);
-  bool hitSolid = tSolid < 1e30;
-
-  // Medium: march [t0, t1], skipping empty blocks, stopping once the view is opaque.
-  vec2 box = boxInterval(origin, dir);
-  float t0 = max(box.x, 0.0), t1 = min(box.y, tSolid);
+  // Resume the march, or start it: solids bound the view ray, and so does the medium's box.
   vec3 radiance = vec3(0.0);
-  float viewT = 1.0;
-  if (t1 > t0) {
-    vec3 ov = (voxelFromLocal * vec4(origin, 1.0)).xyz;
-    vec3 dv = mat3(voxelFromLocal) * dir;
-    float tauStart[MAX_LIGHTS];
-    bool haveStart = false;  // tauStart holds the depths at t
-    float t = t0;
-    for (int iteration = 0; iteration < maxIterations && t < t1 && viewT > 1e-4; ++iteration) {
-      vec3 v = ov + t * dv;
-      ivec3 block = clamp(ivec3(floor(v / float(BLOCK))), ivec3(0), blockCount - 1);
-      if (texelFetch(blockMaxTex, block, 0).r == 0.0) {
-        t = max(blockExit(ov, dv, v), t) + 1e-4 * viewStepWorld;
-        haveStart = false;
-        continue;
-      }
-      float dt = min(viewStepWorld, t1 - t);
-      float sigma = sigmaAtVoxel(ov + (t + 0.5 * dt) * dv);
-      if (sigma <= 0.0) {
-        t += dt;
-        haveStart = false;
-        continue;
-      }
-      if (!haveStart)
-        for (int i = 0; i < lightCount; ++i) tauStart[i] = lightOpticalDepth(i, origin + t * dir);
-      vec3 x = origin + (t + 0.5 * dt) * dir;
-      vec3 inScatter = vec3(0.0);
-      for (int i = 0; i < lightCount; ++i) {
-        vec3 toLight;
-        float distance;
-        vec3 E = lightArrival(i, x, toLight, distance);
-        float tauEnd = lightOpticalDepth(i, origin + (t + dt) * dir);
-        float u = max(sigma * dt + (tauEnd - tauStart[i]), -TAU_MAX);
-        float stepWeight = sigma * dt * exp(-tauStart[i]) * phi(u);
-        tauStart[i] = tauEnd;
-        if (all(equal(E, vec3(0.0)))) continue;
-        inScatter += E * henyeyGreenstein(dot(-toLight, -dir), anisotropy) * stepWeight *
-                     lightVisibility(i, x, vec3(0.0), toLight, distance);
-      }
-      haveStart = true;
-      radiance += viewT * albedo * inScatter;
-      viewT *= exp(-sigma * dt);
-      t += dt;
-    }
+  float viewT = 1.0, t, t1;
+  bool haveStart = false;  // tauStart holds each light's optical depth at t
+  float tauStart[MAX_LIGHTS];
+  if (firstChunk == 1) {
+    vec3 n, a;
+    vec2 box = boxInterval(origin, dir);
+    t = max(box.x, 0.0);
+    t1 = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a));
+  } else {
+    vec4 range = imageLoad(marchRange, pixel);
+    if (range.w == 1.0) return;
+    vec4 state = imageLoad(marchState, pixel);
+    radiance = state.rgb;
+    viewT = state.a;
+    t = range.x;
+    t1 = range.y;
+    haveStart = range.z == 1.0;
+    vec4 depthsA = imageLoad(lightDepthsA, pixel), depthsB = imageLoad(lightDepthsB, pixel);
+    for (int i = 0; i < MAX_LIGHTS; ++i) tauStart[i] = i < 4 ? depthsA[i] : depthsB[i - 4];
   }
 
+  // Medium: march [t, t1], skipping empty blocks, stopping once the view is opaque.
+  vec3 ov = (voxelFromLocal * vec4(origin, 1.0)).xyz;
+  vec3 dv = mat3(voxelFromLocal) * dir;
+  for (int iteration = 0; iteration < chunkIterations && t < t1 && viewT > 1e-4; ++iteration) {
+    float dt = min(viewStepWorld, t1 - t);
+    vec3 mid = ov + (t + 0.5 * dt) * dv;
+    // A step whose midpoint lies in an empty block would sample nothing: jump to the block's
+    // exit instead. The exit lies beyond the midpoint, so every iteration advances >= dt / 2.
+    ivec3 block = clamp(ivec3(floor(mid / float(BLOCK))), ivec3(0), blockCount - 1);
+    if (texelFetch(blockMaxTex, block, 0).r == 0.0) {
+      t = max(blockExit(ov, dv, mid), t + 0.5 * dt);
+      haveStart = false;
+      continue;
+    }
+    float sigma = sigmaAtVoxel(mid);
+    if (sigma <= 0.0) {
+      t += dt;
+      haveStart = false;
+      continue;
+    }
+    if (!haveStart)
+      for (int i = 0; i < lightCount; ++i) tauStart[i] = lightOpticalDepth(i, origin + t * dir);
+    vec3 x = origin + (t + 0.5 * dt) * dir;
+    vec3 inScatter = vec3(0.0);
+    for (int i = 0; i < lightCount; ++i) {
+      vec3 toLight;
+      float distance;
+      vec3 E = lightArrival(i, x, toLight, distance);
+      float tauEnd = lightOpticalDepth(i, origin + (t + dt) * dir);
+      float u = max(sigma * dt + (tauEnd - tauStart[i]), -TAU_MAX);
+      float stepWeight = sigma * dt * exp(-tauStart[i]) * phi(u);
+      tauStart[i] = tauEnd;
+      if (all(equal(E, vec3(0.0)))) continue;
+      inScatter += E * henyeyGreenstein(dot(-toLight, -dir), anisotropy) * stepWeight *
+                   lightVisibility(i, x, vec3(0.0), toLight, distance);
+    }
+    haveStart = true;
+    radiance += viewT * albedo * inScatter;
+    viewT *= exp(-sigma * dt);
+    t += dt;
+  }
+
+  bool finished = !(t < t1 && viewT > 1e-4) || lastChunk == 1;
+  if (!finished) {
+    imageStore(marchState, pixel, vec4(radiance, viewT));
+    imageStore(marchRange, pixel, vec4(t, t1, haveStart ? 1.0 : 0.0, 0.0));
+    imageStore(lightDepthsA, pixel, vec4(tauStart[0], tauStart[1], tauStart[2], tauStart[3]));
+    imageStore(lightDepthsB, pixel, vec4(tauStart[4], tauStart[5], tauStart[6], tauStart[7]));
+    return;
+  }
+  imageStore(marchRange, pixel, vec4(t, t1, 0.0, 1.0));
+
   // What lies behind the medium: a solid lit through the maps, or the background.
+  vec3 solidNormal, solidAlbedo;
+  float tSolid = solidHit(origin, dir, 0.0, 1e30, solidNormal, solidAlbedo);
   vec3 behind = transparent == 1 ? vec3(0.0) : background;
   float alpha = transparent == 1 ? 1.0 - viewT : 1.0;
-  if (hitSolid) {
+  if (tSolid < 1e30) {
     vec3 x = origin + tSolid * dir;
     vec3 n = dot(solidNormal, dir) > 0.0 ? -solidNormal : solidNormal;
     vec3 shaded = vec3(0.0);

@@ -23,7 +23,7 @@ struct LightData {
   mat4 lightFromLocal;  // light frame: +z along the light's travel (ortho) or the frustum axis
   mat4 localFromLight;
   vec4 ortho;           // xy: min corner of the ortho window; zw: its size
-  vec4 map;             // x: ortho near depth; y: map size; z: coefficients; w: unused
+  vec4 map;             // x: ortho near depth; y: map size; zw: unused
 };
 layout(std430, binding = 0) readonly buffer Lights { LightData lights[]; };
 
@@ -180,4 +180,7 @@ bool mapCoord(LightData L, vec3 x, out vec3 uvFace, out float s, out float texel
   return all(greaterThanEqual(uvFace.xy, vec2(0.0))) && all(lessThanEqual(uvFace.xy, vec2(1.0)));
 }
 
-int layersPerFace(LightData L) { return 1 + int(L.map.z) / 4; }
+#ifdef COEFFICIENTS
+// Per face of a light map: (Kstart, Kcut, tau(Kcut), sigma(Kcut)), then four coefficients a layer.
+const int LAYERS_PER_FACE = 1 + COEFFICIENTS / 4;
+#endif

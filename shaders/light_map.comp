@@ -17,8 +17,7 @@ void main() {
   ivec3 texel = ivec3(gl_GlobalInvocationID);
   int size = int(L.map.y);
   if (texel.x >= size || texel.y >= size) return;
-  int coefficientCount = int(L.map.z);
-  int base = texel.z * layersPerFace(L);
+  int base = texel.z * LAYERS_PER_FACE;
 
   vec3 o, d;
   texelRay(L, texel, o, d);
@@ -26,11 +25,10 @@ void main() {
   // Perspective rays start at the light; ortho rays at the near plane (all of the box is ahead).
   float kin = L.params.z == 0.0 ? box.x : max(box.x, 0.0);
   float kout = box.y;
-  float coefficients[32];
-  for (int k = 0; k < coefficientCount; ++k) coefficients[k] = 0.0;
+  vec4 coefficients[COEFFICIENTS / 4];  // a compile-time size, so the loops unroll into registers
+  for (int j = 0; j < COEFFICIENTS / 4; ++j) coefficients[j] = vec4(0.0);
   if (!(kout > kin)) {
-    imageStore(mapImage, ivec3(texel.xy, base), vec4(0.0));
-    for (int j = 1; j < layersPerFace(L); ++j) imageStore(mapImage, ivec3(texel.xy, base + j), vec4(0.0));
+    for (int j = 0; j < LAYERS_PER_FACE; ++j) imageStore(mapImage, ivec3(texel.xy, base + j), vec4(0.0));
     return;
   }
 
@@ -73,18 +71,20 @@ void main() {
     float sigma = sigmaAtVoxel(ov + (kin + x * (kcut - kin)) * dv);
     float tauMid = tau + 0.5 * sigma * dt;
     tau += sigma * dt;
-    float c1 = cos(PI * x), cPrev = 1.0, cCur = c1;
-    coefficients[0] += tauMid;
-    for (int k = 1; k < coefficientCount; ++k) {
-      coefficients[k] += tauMid * cCur;
-      float cNext = 2.0 * c1 * cCur - cPrev;
-      cPrev = cCur;
-      cCur = cNext;
+    // Chebyshev recurrence: cCur = cos(k pi x), starting at k = 0 with cos(-pi x) before it.
+    float c1 = cos(PI * x), cPrev = c1, cCur = 1.0;
+    for (int j = 0; j < COEFFICIENTS / 4; ++j) {
+      vec4 cosines;
+      for (int k = 0; k < 4; ++k) {
+        cosines[k] = cCur;
+        float cNext = 2.0 * c1 * cCur - cPrev;
+        cPrev = cCur;
+        cCur = cNext;
+      }
+      coefficients[j] += tauMid * cosines;
     }
   }
   float norm = 2.0 / float(lightSteps);
   imageStore(mapImage, ivec3(texel.xy, base), vec4(kin, kcut, tau, sigmaCut));
-  for (int j = 0; j < coefficientCount / 4; ++j)
-    imageStore(mapImage, ivec3(texel.xy, base + 1 + j),
-               norm * vec4(coefficients[4 * j], coefficients[4 * j + 1], coefficients[4 * j + 2], coefficients[4 * j + 3]));
+  for (int j = 0; j < COEFFICIENTS / 4; ++j) imageStore(mapImage, ivec3(texel.xy, base + 1 + j), norm * coefficients[j]);
 }

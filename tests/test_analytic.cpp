@@ -1,7 +1,7 @@
 // Closed-form cases: a homogeneous box's alpha, single scattering in a homogeneous slab, and
 // a zero density scale. Both methods must match to the stated tolerances.
 #include <cmath>
-#include <ostream>
+#include <iostream>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -80,38 +80,54 @@ std::ostream& operator<<(std::ostream& out, const SlabCase& c) {
 
 class SlabScattering : public testing::TestWithParam<SlabCase> {};
 
+// Renders the slab's centre pixel and returns its radiance relative error against the closed form.
+double slabError(const SlabCase& c, Method method, const Quality& quality);
+
 TEST_P(SlabScattering, MatchesClosedFormWithinOnePercent) {
-  const SlabCase c = GetParam();
+  for (Method method : {Method::Afm, Method::Dual})
+    EXPECT_LT(slabError(GetParam(), method, {"final", 128, 32, 256, 512}), 0.01) << methodName(method);
+}
+
+// At the largest step counts the march must still converge: llvmpipe ends a shader's loops
+// after 65535 iterations in all, which an unchunked fine march exceeds (a dark, wrong image).
+TEST(Analytic, SlabConvergesAtTheStepLimits) {
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Quality q{"final", 128, Limits::kMaxCoefficients, Limits::kMaxSteps, Limits::kMaxSteps};
+    EXPECT_LT(slabError({45, 2.0, 0.2}, method, q), 0.005) << methodName(method);
+  }
+}
+
+double slabError(const SlabCase& c, Method method, const Quality& quality) {
   const double h = 1.0 / 8;
   GridSpec spec;
   spec.min = {-32, -32, 0};
   spec.max = {31, 31, 7};
   spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
   auto file = writeVdb("slab.vdb", {spec});
-  for (Method method : {Method::Afm, Method::Dual}) {
-    Scene scene;
-    scene.method = method;
-    scene.densityScale = c.sigma;
-    scene.albedo = glm::dvec3(0.8);
-    scene.anisotropy = c.g;
-    Light sun;
-    double a = glm::radians(c.angleDeg);
-    sun.direction = {std::sin(a), 0, -std::cos(a)};
-    sun.intensity = 2;
-    scene.lights = {sun};
-    Camera camera;
-    camera.position = {-0.5 * h, -0.5 * h, 10};
-    camera.forward = {0, 0, -1};
-    camera.fovYDeg = 1;
-    scene.camera = camera;
-    scene.quality = {"final", 128, 32, 256, 512};  // a homogeneous slab needs no map resolution
-    scene.output.width = scene.output.height = 1;
-    Image image = renderFile(file, scene);
-    // Thickness: 8 voxels with half-voxel ramps on both faces = 8 h = 1.
-    double expected = slabRadiance(c.sigma * 8 * h, std::cos(a), c.g, 0.8, 2);
-    double relative = std::abs(image.at(0, 0, 0) - expected) / expected;
-    EXPECT_LT(relative, 0.01) << methodName(method) << ": got " << image.at(0, 0, 0) << ", expected " << expected;
-  }
+  Scene scene;
+  scene.method = method;
+  scene.densityScale = c.sigma;
+  scene.albedo = glm::dvec3(0.8);
+  scene.anisotropy = c.g;
+  Light sun;
+  double a = glm::radians(c.angleDeg);
+  sun.direction = {std::sin(a), 0, -std::cos(a)};
+  sun.intensity = 2;
+  scene.lights = {sun};
+  Camera camera;
+  camera.position = {-0.5 * h, -0.5 * h, 10};
+  camera.forward = {0, 0, -1};
+  camera.fovYDeg = 1;
+  scene.camera = camera;
+  scene.quality = quality;
+  scene.output.width = scene.output.height = 1;
+  Image image = renderFile(file, scene);
+  // Thickness: 8 voxels with half-voxel ramps on both faces = 8 h = 1.
+  double expected = slabRadiance(c.sigma * 8 * h, std::cos(a), c.g, 0.8, 2);
+  double relative = std::abs(image.at(0, 0, 0) - expected) / expected;
+  std::cout << methodName(method) << " slab " << c << ": " << image.at(0, 0, 0) << " against " << expected
+            << " (relative error " << relative << ")\n";
+  return relative;
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, SlabScattering,

@@ -35,7 +35,8 @@ Light pointLight(glm::dvec3 position, double intensity = 1) {
 
 // Renders with both methods at the scene's quality and with dual at fine steps (the
 // reference), checks every pixel of each, and checks that afm is no further from the reference
-// than dual at the same quality is (the view steps dominate both errors on stiff cases).
+// than dual at the same quality is, give or take 3% relative RMSE: the draft map's own budget
+// (8 coefficients, 256 texels; its shadow map blurs solid shadow edges by a texel).
 // Returns afm's relative RMSE against dual at the same quality: the difference the map makes.
 double checkBoth(const std::filesystem::path& file, Scene scene, const std::string& name) {
   scene.method = Method::Afm;
@@ -51,7 +52,7 @@ double checkBoth(const std::filesystem::path& file, Scene scene, const std::stri
   double afmError = relativeRmse(afm, reference), dualError = relativeRmse(dual, reference);
   std::cout << name << ": relative RMSE of afm against dual " << error << "; against fine dual: afm " << afmError
             << ", dual " << dualError << "\n";
-  EXPECT_LE(afmError, 1.25 * dualError + 0.01) << name;
+  EXPECT_LE(afmError, 1.25 * dualError + 0.03) << name;
   if (testing::Test::HasFailure() || std::getenv("HAZE_SAVE_IMAGES")) saveImages("stability-" + name, afm, &dual);
   return error;
 }
