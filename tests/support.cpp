@@ -5,6 +5,7 @@
 #include <openvdb/tools/Dense.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 
 namespace haze::test {
@@ -100,6 +101,11 @@ void saveImages(const std::string& name, const Image& actual, const Image* expec
   for (std::size_t i = 0; i < diff.rgba.size(); ++i)
     diff.rgba[i] = i % 4 == 3 ? 1.0f : 4.0f * std::abs(actual.rgba[i] - expected->rgba[i]);
   writeFile(outputDir() / (name + "-diff.png"), encodePng(diff, 0, false));
+}
+
+bool envFlag(const char* name) {
+  const char* value = std::getenv(name);
+  return value && std::string(value) == "1";
 }
 
 int invalidPixels(const Image& image) {

@@ -40,6 +40,9 @@ double maxAbsDifference(const Image& actual, const Image& reference);
 // Writes NAME.png (and NAME-expected.png, NAME-diff.png) under outputDir() for a person to look at.
 void saveImages(const std::string& name, const Image& actual, const Image* expected = nullptr);
 
+// True when the environment variable is set to 1.
+bool envFlag(const char* name);
+
 // Every pixel finite, radiance >= 0, alpha in [0, 1]; counts the offenders.
 int invalidPixels(const Image& image);
 

@@ -57,7 +57,7 @@ TEST_P(AfmAgainstDual, RelativeRmseWithinTolerance) {
   EXPECT_EQ(invalidPixels(afm), 0);
   EXPECT_LT(error, c.tolerance);
   std::string name = std::string("afm-vs-dual-") + std::to_string(int(c.light)) + "-" + c.file;
-  if (HasFailure() || std::getenv("HAZE_SAVE_IMAGES")) saveImages(name, afm, &dual);
+  if (HasFailure() || envFlag("HAZE_SAVE_IMAGES")) saveImages(name, afm, &dual);
 }
 
 INSTANTIATE_TEST_SUITE_P(

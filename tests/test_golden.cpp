@@ -31,7 +31,7 @@ TEST_P(Golden, MatchesTheStoredImage) {
   Image image = renderFile(dataDir() / scene.volume, scene);
   ASSERT_EQ(invalidPixels(image), 0);
   std::filesystem::path golden = std::filesystem::path(HAZE_TEST_GOLDEN_DIR) / (std::string(c.name) + ".exr");
-  if (std::getenv("HAZE_UPDATE_GOLDEN")) {
+  if (envFlag("HAZE_UPDATE_GOLDEN")) {
     writeFile(golden, encodeExr(image, true));
     saveImages(std::string("golden-") + c.name, image);
     GTEST_SKIP() << "rewrote " << golden;

@@ -53,7 +53,7 @@ double checkBoth(const std::filesystem::path& file, Scene scene, const std::stri
   std::cout << name << ": relative RMSE of afm against dual " << error << "; against fine dual: afm " << afmError
             << ", dual " << dualError << "\n";
   EXPECT_LE(afmError, 1.25 * dualError + 0.03) << name;
-  if (testing::Test::HasFailure() || std::getenv("HAZE_SAVE_IMAGES")) saveImages("stability-" + name, afm, &dual);
+  if (testing::Test::HasFailure() || envFlag("HAZE_SAVE_IMAGES")) saveImages("stability-" + name, afm, &dual);
   return error;
 }
 
