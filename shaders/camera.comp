@@ -144,7 +144,7 @@ float blockExit(vec3 ov, vec3 dv, vec3 v) {
 // (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop of a shader), which a fine dual march
 // exceeds, and short dispatches also stay clear of GPU watchdogs.
 layout(rgba32f, binding = 1) uniform image2D marchState;    // radiance rgb, view transmittance
-layout(rgba32f, binding = 2) uniform image2D marchRange;    // t, t1, tauStart valid, done
+layout(rgba32f, binding = 2) uniform image2D marchRange;    // s, sEnd, tauStart valid, done
 layout(rgba32f, binding = 3) uniform image2D lightDepthsA;  // tauStart of lights 0-3
 layout(rgba32f, binding = 4) uniform image2D lightDepthsB;  // tauStart of lights 4-7
 uniform int firstChunk, lastChunk;
@@ -160,58 +160,62 @@ void main() {
   vec3 dir = normalize(cameraForward + tanHalfFovY * (ndc.x * aspect * cameraRight - ndc.y * cameraUp));
   vec3 origin = cameraPosition;
 
-  // Resume the march, or start it: solids bound the view ray, and so does the medium's box.
+  // Resume the march, or start it. Positions along the ray are entry + s dir, s measured from
+  // where the ray enters the box, so a far camera does not cost float precision in the box.
+  vec2 box = boxInterval(origin, dir);
+  float t0 = max(box.x, 0.0);
+  vec3 entry = origin + t0 * dir;
   vec3 radiance = vec3(0.0);
-  float viewT = 1.0, t, t1;
-  bool haveStart = false;  // tauStart holds each light's optical depth at t
+  float viewT = 1.0, s = 0.0, sEnd;
+  bool haveStart = false;  // tauStart holds each light's optical depth at s
   float tauStart[MAX_LIGHTS];
   if (firstChunk == 1) {
     vec3 n, a;
-    vec2 box = boxInterval(origin, dir);
-    t = max(box.x, 0.0);
-    t1 = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a));
+    sEnd = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a)) - t0;
   } else {
     vec4 range = imageLoad(marchRange, pixel);
     if (range.w == 1.0) return;
     vec4 state = imageLoad(marchState, pixel);
     radiance = state.rgb;
     viewT = state.a;
-    t = range.x;
-    t1 = range.y;
+    s = range.x;
+    sEnd = range.y;
     haveStart = range.z == 1.0;
     vec4 depthsA = imageLoad(lightDepthsA, pixel), depthsB = imageLoad(lightDepthsB, pixel);
     for (int i = 0; i < MAX_LIGHTS; ++i) tauStart[i] = i < 4 ? depthsA[i] : depthsB[i - 4];
   }
 
-  // Medium: march [t, t1], skipping empty blocks, stopping once the view is opaque.
-  vec3 ov = (voxelFromLocal * vec4(origin, 1.0)).xyz;
+  // Medium: march [0, sEnd], skipping empty blocks, stopping once the view is opaque. The last
+  // thousandth of a step is left out, so each iteration advances by more than a float ulp.
+  vec3 ov = (voxelFromLocal * vec4(entry, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * dir;
-  for (int iteration = 0; iteration < chunkIterations && t < t1 && viewT > 1e-4; ++iteration) {
-    float dt = min(viewStepWorld, t1 - t);
-    vec3 mid = ov + (t + 0.5 * dt) * dv;
+  const float sDone = sEnd - 1e-3 * viewStepWorld;
+  for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > 1e-4; ++iteration) {
+    float dt = min(viewStepWorld, sEnd - s);
+    vec3 mid = ov + (s + 0.5 * dt) * dv;
     // A step whose midpoint lies in an empty block would sample nothing: jump to the block's
     // exit instead. The exit lies beyond the midpoint, so every iteration advances >= dt / 2.
     ivec3 block = clamp(ivec3(floor(mid / float(BLOCK))), ivec3(0), blockCount - 1);
     if (texelFetch(blockMaxTex, block, 0).r == 0.0) {
-      t = max(blockExit(ov, dv, mid), t + 0.5 * dt);
+      s = max(blockExit(ov, dv, mid), s + 0.5 * dt);
       haveStart = false;
       continue;
     }
     float sigma = sigmaAtVoxel(mid);
     if (sigma <= 0.0) {
-      t += dt;
+      s += dt;
       haveStart = false;
       continue;
     }
     if (!haveStart)
-      for (int i = 0; i < lightCount; ++i) tauStart[i] = lightOpticalDepth(i, origin + t * dir);
-    vec3 x = origin + (t + 0.5 * dt) * dir;
+      for (int i = 0; i < lightCount; ++i) tauStart[i] = lightOpticalDepth(i, entry + s * dir);
+    vec3 x = entry + (s + 0.5 * dt) * dir;
     vec3 inScatter = vec3(0.0);
     for (int i = 0; i < lightCount; ++i) {
       vec3 toLight;
       float distance;
       vec3 E = lightArrival(i, x, toLight, distance);
-      float tauEnd = lightOpticalDepth(i, origin + (t + dt) * dir);
+      float tauEnd = lightOpticalDepth(i, entry + (s + dt) * dir);
       float u = max(sigma * dt + (tauEnd - tauStart[i]), -TAU_MAX);
       float stepWeight = sigma * dt * exp(-tauStart[i]) * phi(u);
       tauStart[i] = tauEnd;
@@ -222,18 +226,18 @@ void main() {
     haveStart = true;
     radiance += viewT * albedo * inScatter;
     viewT *= exp(-sigma * dt);
-    t += dt;
+    s += dt;
   }
 
-  bool finished = !(t < t1 && viewT > 1e-4) || lastChunk == 1;
+  bool finished = !(s < sDone && viewT > 1e-4) || lastChunk == 1;
   if (!finished) {
     imageStore(marchState, pixel, vec4(radiance, viewT));
-    imageStore(marchRange, pixel, vec4(t, t1, haveStart ? 1.0 : 0.0, 0.0));
+    imageStore(marchRange, pixel, vec4(s, sEnd, haveStart ? 1.0 : 0.0, 0.0));
     imageStore(lightDepthsA, pixel, vec4(tauStart[0], tauStart[1], tauStart[2], tauStart[3]));
     imageStore(lightDepthsB, pixel, vec4(tauStart[4], tauStart[5], tauStart[6], tauStart[7]));
     return;
   }
-  imageStore(marchRange, pixel, vec4(t, t1, 0.0, 1.0));
+  imageStore(marchRange, pixel, vec4(s, sEnd, 0.0, 1.0));
 
   // What lies behind the medium: a solid lit through the maps, or the background.
   vec3 solidNormal, solidAlbedo;
