@@ -32,10 +32,11 @@ bool isScalarFloat(const openvdb::GridBase& grid) {
   return grid.isType<openvdb::FloatGrid>() || grid.isType<openvdb::DoubleGrid>();
 }
 
-// Copies the active values of `grid` (voxels and tiles) into `volume`.
+// Copies the active values of `grid` (voxels and tiles) into `volume`. NaN and infinite values
+// become 0 with a warning (SPEC §1 lets the loader reject or zero them; zeroing keeps real
+// files with a stray NaN voxel renderable).
 template <typename GridT>
-void copyActive(const GridT& grid, const openvdb::CoordBBox& bbox, Volume& volume,
-                const std::filesystem::path& file) {
+void copyActive(const GridT& grid, const openvdb::CoordBBox& bbox, Volume& volume) {
   const glm::ivec3 dims = volume.dims;
   const openvdb::Coord lo = bbox.min().offsetBy(-1);
   std::uint64_t nonFinite = 0;
@@ -58,7 +59,8 @@ void copyActive(const GridT& grid, const openvdb::CoordBBox& bbox, Volume& volum
       }
   }
   if (nonFinite > 0)
-    refuse(file, "grid '" + volume.gridName + "' holds " + std::to_string(nonFinite) + " NaN or infinite values");
+    volume.warnings.push_back("grid '" + volume.gridName + "': " + std::to_string(nonFinite) +
+                              " NaN or infinite values were set to 0");
 }
 
 }  // namespace
@@ -163,7 +165,7 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     volume.indexMin = glm::ivec3(bbox.min().x() - 1, bbox.min().y() - 1, bbox.min().z() - 1);
     volume.dims = dims;
     volume.density.assign(std::size_t(dims.x) * dims.y * dims.z, 0.0f);
-    copyActive<GridT>(grid, bbox, volume, file);
+    copyActive<GridT>(grid, bbox, volume);
     if (volume.maxDensity <= 0) {  // nothing but zeros: render as empty
       volume.dims = glm::ivec3(0);
       volume.density.clear();

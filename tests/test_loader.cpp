@@ -127,16 +127,19 @@ TEST(Loader, TilesRenderLikeTheSameVoxels) {
   EXPECT_EQ(renderFile(voxels, scene).rgba, renderFile(tiles, scene).rgba);
 }
 
-TEST(Loader, NegativeValuesCountAsZeroAndNaNIsRefused) {
+TEST(Loader, NegativeValuesAndNaNCountAsZero) {
   GridSpec spec;
   spec.max = glm::ivec3(3);
   spec.value = [](glm::ivec3 i) { return i.x < 2 ? -1.0f : 0.5f; };
   Volume v = loadVolume(writeVdb("negative.vdb", {spec}));
   EXPECT_EQ(*std::min_element(v.density.begin(), v.density.end()), 0.0f);
   EXPECT_EQ(v.maxDensity, 0.5f);
-  spec.value = [](glm::ivec3 i) { return i.x == 1 ? NAN : 1.0f; };
-  auto nanFile = writeVdb("nan.vdb", {spec});
-  EXPECT_NE(refusal(nanFile).find("16 NaN or infinite values"), std::string::npos) << refusal(nanFile);
+  spec.value = [](glm::ivec3 i) { return i.x == 1 ? NAN : i.x == 2 ? INFINITY : 1.0f; };
+  Volume nan = loadVolume(writeVdb("nan.vdb", {spec}));
+  ASSERT_EQ(nan.warnings.size(), 1u);
+  EXPECT_EQ(nan.warnings[0], "grid 'density': 32 NaN or infinite values were set to 0");
+  EXPECT_EQ(nan.maxDensity, 1.0f);
+  EXPECT_EQ(std::count_if(nan.density.begin(), nan.density.end(), [](float d) { return !std::isfinite(d); }), 0);
 }
 
 TEST(Loader, RotationAndNonUniformScaleAreHonoured) {
