@@ -72,3 +72,28 @@ INSTANTIATE_TEST_SUITE_P(
 
 }  // namespace
 }  // namespace haze::test
+
+namespace haze::test {
+namespace {
+
+// Fine marches must run to the end: llvmpipe stops a shader's loops after 65535 iterations in
+// all, which a dual march at these step counts passes many times over (the camera pass runs
+// in chunks for that; without them dual comes out with dark holes, far from afm).
+TEST(FineMarches, DualAndAfmAgreeAtHighStepCounts) {
+  Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene;
+  scene.quality = {"final", 256, 32, 2048, 2048};
+  scene.output.width = 24;
+  scene.output.height = 24;
+  PassTimes times;
+  Image afm = renderer().renderScene(gpu, scene, times);
+  scene.method = Method::Dual;
+  Image dual = renderer().renderScene(gpu, scene, times);
+  double error = relativeRmse(afm, dual);
+  std::cout << "afm against dual at 2048 light and view steps: relative RMSE " << error << "\n";
+  EXPECT_LT(error, 0.02);
+}
+
+}  // namespace
+}  // namespace haze::test
