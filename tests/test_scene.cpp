@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "error.h"
+#include "renderer.h"
 #include "scene.h"
 
 namespace haze {
@@ -105,6 +106,43 @@ TEST(Scene, MessagesSayWhatIsAllowed) {
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "camera.fov_y_deg: must be in (0, 180)");
   }
+}
+
+TEST(Scene, LightMapKeyHoldsWhatChangesTheMapAndNothingElse) {
+  const Scene base = parseSceneText(R"({"volume": "a",
+      "lights": [{"type": "spot", "position": [1, 2, 3], "direction": [0, -1, 0]}],
+      "solids": [{"type": "sphere", "center": [0, 0, 0], "radius": 1}]})");
+  const std::string key = lightMapKey("vol", base, 0);
+  auto keyAfter = [&](auto change) {
+    Scene s = base;
+    change(s);
+    return lightMapKey("vol", s, 0);
+  };
+  // Camera, light colour and intensity, spot cone, albedo, anisotropy, background, output,
+  // method and view steps are applied in the camera pass: the same map.
+  EXPECT_EQ(key, keyAfter([](Scene& s) { s.camera = Camera{}; }));
+  EXPECT_EQ(key, keyAfter([](Scene& s) { s.lights[0].color = {1, 0, 0}; s.lights[0].intensity = 9; }));
+  EXPECT_EQ(key, keyAfter([](Scene& s) { s.lights[0].outerDeg = 45; s.lights[0].innerDeg = 5; }));
+  EXPECT_EQ(key, keyAfter([](Scene& s) { s.albedo = {0.1, 0.2, 0.3}; s.anisotropy = 0.5; }));
+  EXPECT_EQ(key, keyAfter([](Scene& s) { s.background = {1, 1, 1}; s.output.width = 7; s.quality.viewSteps = 9; }));
+  EXPECT_EQ(key, keyAfter([](Scene& s) { s.solids[0].albedo = {1, 0, 0}; }));
+  // Everything that changes the map: a different key.
+  EXPECT_NE(key, lightMapKey("other", base, 0));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.grid = "heat"; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.lights[0].position.x += 1e-9; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.lights[0].type = LightType::Point; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.densityScale = 2; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.solids[0].radius = 2; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.solids.clear(); }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.mapSize = 128; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.coefficients = 8; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.lightSteps = 7; }));
+  Scene sun = base;
+  sun.lights[0] = defaultLight();
+  EXPECT_NE(lightMapKey("vol", sun, 0), keyAfter([](Scene& s) {
+              s.lights[0] = defaultLight();
+              s.lights[0].direction = glm::normalize(glm::dvec3(1, -1, 0));
+            }));
 }
 
 }  // namespace
