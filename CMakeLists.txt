@@ -27,10 +27,12 @@ find_package(OpenEXR CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(glm REQUIRED)
+find_package(Threads REQUIRED)
 
 include(cmake/EmbedShaders.cmake)
 
 add_subdirectory(renderer)
+add_subdirectory(server)
 
 if(PROJECT_IS_TOP_LEVEL)
   enable_testing()

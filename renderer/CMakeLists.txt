@@ -4,7 +4,7 @@ haze_embed_shaders(embedded_shaders
   ${PROJECT_SOURCE_DIR}/shaders/shadow_map.comp
   ${PROJECT_SOURCE_DIR}/shaders/camera.comp)
 
-add_library(haze_renderer
+add_library(haze_renderer STATIC
   egl_context.cpp gl.cpp volume.cpp scene.cpp image.cpp renderer.cpp
   ${embedded_shaders})
 target_include_directories(haze_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -9,6 +9,7 @@ namespace haze {
 enum class ErrorCode {
   InvalidScene,     // a scene field is missing, of the wrong type or out of range
   InvalidVolume,    // the file is not a renderable volume
+  NotOpenVdb,       // the file is not an OpenVDB file at all
   VolumeTooLarge,   // the dense volume exceeds the memory limit
   NotFound,         // a file or an object does not exist
   GpuUnavailable,   // no usable EGL/OpenGL
@@ -19,6 +20,7 @@ inline const char* errorCodeName(ErrorCode code) {
   switch (code) {
     case ErrorCode::InvalidScene: return "invalid_scene";
     case ErrorCode::InvalidVolume: return "invalid_volume";
+    case ErrorCode::NotOpenVdb: return "not_openvdb";
     case ErrorCode::VolumeTooLarge: return "volume_too_large";
     case ErrorCode::NotFound: return "not_found";
     case ErrorCode::GpuUnavailable: return "gpu_unavailable";

@@ -84,7 +84,8 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     in.read(magic, sizeof magic);
     // NanoVDB files start with "NanoVDB" (little-endian magic 0x304244566f6e614e).
     if (std::string_view(magic, 7) == "NanoVDB")
-      refuse(file, "this is a NanoVDB file; convert it to OpenVDB (.vdb) first, e.g. with nanovdb_convert");
+      refuse(file, "this is a NanoVDB file; convert it to OpenVDB (.vdb) first, e.g. with nanovdb_convert",
+             ErrorCode::NotOpenVdb);
   }
 
   openvdb::GridPtrVecPtr grids;
@@ -93,10 +94,8 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     vdb.open(false);
     grids = vdb.getGrids();
     vdb.close();
-  } catch (const openvdb::Exception& e) {
-    refuse(file, std::string("not a readable OpenVDB file (") + e.what() + ")");
   } catch (const std::exception& e) {
-    refuse(file, std::string("not a readable OpenVDB file (") + e.what() + ")");
+    refuse(file, std::string("not a readable OpenVDB file (") + e.what() + ")", ErrorCode::NotOpenVdb);
   }
 
   Volume volume;

@@ -1,0 +1,26 @@
+// haze-server's configuration: each flag (--port) also from an environment variable (HAZE_PORT).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace haze {
+
+struct ServerConfig {
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  std::string dataDir = "haze-data";
+  std::string token;                               // empty: no authentication
+  std::uint64_t maxUploadBytes = 2048ull << 20;    // POST /v1/volumes
+  std::uint64_t maxJsonBytes = 1ull << 20;         // render requests
+  std::size_t queueCapacity = 16;                  // renders waiting; beyond it 503
+  std::uint64_t gpuVolumeBytes = 2048ull << 20;    // resident volumes (LRU)
+  std::uint64_t afmCacheBytes = 1024ull << 20;     // cached light maps (LRU)
+  int timeoutSeconds = 60;                         // socket read and write timeouts
+};
+
+// Parses flags over environment variables over defaults. Throws std::invalid_argument with a
+// message naming the flag for a bad value; returns false when --help was asked for.
+bool parseServerConfig(int argc, char** argv, ServerConfig& config, std::string& usage);
+
+}  // namespace haze

@@ -1,0 +1,142 @@
+// The render thread and its caches; see render_service.h.
+#include "render_service.h"
+
+#include <chrono>
+#include <iostream>
+
+#include "error.h"
+
+namespace haze {
+
+RenderService::RenderService(const VolumeStore& store, std::size_t queueCapacity, std::uint64_t gpuVolumeBytes,
+                             std::uint64_t afmCacheBytes)
+    : store_(store), capacity_(queueCapacity), gpuVolumeBytes_(gpuVolumeBytes), afmCacheBytes_(afmCacheBytes),
+      readyFuture_(ready_.get_future().share()), thread_([this] { run(); }) {}
+
+RenderService::~RenderService() {
+  stop();
+  thread_.join();
+}
+
+void RenderService::stop() {
+  std::lock_guard lock(mutex_);
+  stopping_ = true;
+  wake_.notify_all();
+}
+
+const GpuInfo& RenderService::gpu() const {
+  readyFuture_.wait();
+  if (startError_) throw *startError_;
+  return gpu_;
+}
+
+std::optional<std::future<RenderResult>> RenderService::submit(Scene scene) {
+  std::lock_guard lock(mutex_);
+  if (stopping_ || queue_.size() >= capacity_) return std::nullopt;
+  std::packaged_task<RenderResult()> task([this, scene = std::move(scene)] { return render(scene); });
+  auto future = task.get_future();
+  queue_.push_back(std::move(task));
+  wake_.notify_one();
+  return future;
+}
+
+RenderStats RenderService::stats() const {
+  std::lock_guard lock(mutex_);
+  RenderStats s = stats_;
+  s.queueDepth = queue_.size();
+  return s;
+}
+
+void RenderService::run() {
+  try {
+    context_ = std::make_unique<EglContext>();
+    renderer_ = std::make_unique<Renderer>();
+    gpu_ = context_->info();
+  } catch (const Error& e) {
+    startError_ = e;
+  }
+  ready_.set_value();
+  while (true) {
+    std::packaged_task<RenderResult()> task;
+    {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (queue_.empty()) break;  // stopping, and every queued job has run
+      task = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    task();  // exceptions land in the job's future
+    while (renderer_ && glGetError() != GL_NO_ERROR) {
+    }  // a failed job leaves no GL error to the next
+  }
+  maps_.clear();
+  volumes_.clear();
+  renderer_.reset();
+  context_.reset();
+}
+
+const GpuVolume& RenderService::residentVolume(const Scene& scene, PassTimes& times) {
+  const std::string key = scene.volume + "|" + scene.grid;
+  for (auto it = volumes_.begin(); it != volumes_.end(); ++it)
+    if (it->key == key) {
+      volumes_.splice(volumes_.begin(), volumes_, it);
+      return volumes_.front().volume;
+    }
+  auto start = std::chrono::steady_clock::now();
+  Volume volume = loadVolume(store_.path(scene.volume), scene.grid);
+  times.add("load", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  start = std::chrono::steady_clock::now();
+  volumes_.push_front({key, renderer_->upload(volume)});
+  times.add("upload", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  std::lock_guard lock(mutex_);
+  stats_.volumeLoads++;
+  stats_.volumeBytes += volumes_.front().volume.bytes;
+  while (stats_.volumeBytes > gpuVolumeBytes_ && volumes_.size() > 1) {
+    stats_.volumeBytes -= volumes_.back().volume.bytes;
+    stats_.volumeEvictions++;
+    volumes_.pop_back();
+  }
+  return volumes_.front().volume;
+}
+
+RenderResult RenderService::render(const Scene& scene) {
+  if (!renderer_) throw *startError_;
+  RenderResult result;
+  const GpuVolume& volume = residentVolume(scene, result.times);
+  std::vector<const LightMap*> maps;
+  result.afmCacheHit = true;
+  if (scene.method == Method::Afm) {
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+      const std::string key = lightMapKey(scene.volume, scene, int(i));
+      auto it = maps_.begin();
+      while (it != maps_.end() && it->key != key) ++it;
+      if (it != maps_.end()) {
+        maps_.splice(maps_.begin(), maps_, it);
+      } else {
+        result.afmCacheHit = false;
+        maps_.push_front({key, renderer_->buildLightMap(volume, scene, int(i), result.times)});
+      }
+    }
+    // Pointers after all insertions: list nodes stay put, so they remain valid.
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+      const std::string key = lightMapKey(scene.volume, scene, int(i));
+      for (const CachedMap& m : maps_)
+        if (m.key == key) { maps.push_back(&m.map); break; }
+    }
+  }
+  result.image = renderer_->render(volume, scene, maps, result.times);
+
+  std::lock_guard lock(mutex_);
+  if (scene.method == Method::Afm && !scene.lights.empty()) (result.afmCacheHit ? stats_.afmHits : stats_.afmMisses)++;
+  stats_.afmBytes = 0;
+  for (const CachedMap& m : maps_) stats_.afmBytes += m.map.bytes;
+  // Evict least recently used maps over budget, never the ones this render just used.
+  while (stats_.afmBytes > afmCacheBytes_ && maps_.size() > scene.lights.size()) {
+    stats_.afmBytes -= maps_.back().map.bytes;
+    stats_.afmEvictions++;
+    maps_.pop_back();
+  }
+  return result;
+}
+
+}  // namespace haze

@@ -1,0 +1,181 @@
+// Content-addressed volume store; see store.h.
+#include "store.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <sstream>
+
+#include "error.h"
+#include "sha256.h"
+#include "volume.h"
+
+namespace haze {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string readFile(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+// Writes `bytes` to `file` and flushes them to the disk before returning.
+void writeDurably(const fs::path& file, const std::string& bytes) {
+  int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(ErrorCode::Internal, file.string(), "cannot create the file");
+  std::size_t written = 0;
+  while (written < bytes.size()) {
+    ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n <= 0) {
+      ::close(fd);
+      throw Error(ErrorCode::Internal, file.string(), "write failed (disk full?)");
+    }
+    written += std::size_t(n);
+  }
+  bool synced = ::fsync(fd) == 0;
+  ::close(fd);
+  if (!synced) throw Error(ErrorCode::Internal, file.string(), "fsync failed");
+}
+
+void syncDirectory(const fs::path& dir) {
+  int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+std::string uniqueSuffix() {
+  static std::mt19937_64 random{std::random_device{}()};
+  static std::mutex mutex;
+  std::lock_guard lock(mutex);
+  return std::to_string(::getpid()) + "-" + std::to_string(random());
+}
+
+}  // namespace
+
+nlohmann::json describeVolume(const fs::path& file) {
+  Volume volume = loadVolume(file);
+  nlohmann::json grids = nlohmann::json::array();
+  for (const GridInfo& g : volume.grids)
+    grids.push_back({{"name", g.name}, {"type", g.type}, {"class", g.gridClass}, {"active_voxels", g.activeVoxels}});
+  nlohmann::json bounds = nullptr;
+  if (!volume.empty()) {
+    glm::dvec3 lo(INFINITY), hi(-INFINITY);
+    for (const auto& c : volume.worldCorners()) {
+      lo = glm::min(lo, c);
+      hi = glm::max(hi, c);
+    }
+    bounds = {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
+  }
+  return {{"grid", volume.gridName},
+          {"grids", grids},
+          {"world_bounds", bounds},
+          {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},
+          {"active_voxels", volume.activeVoxels},
+          {"warnings", volume.warnings}};
+}
+
+bool VolumeStore::isValidId(const std::string& id) {
+  if (id.size() != 64) return false;
+  for (char c : id)
+    if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
+  return true;
+}
+
+VolumeStore::VolumeStore(fs::path dataDir) : dir_(std::move(dataDir)) {
+  for (const char* sub : {"volumes", "tmp", "corrupt"}) fs::create_directories(dir_ / sub);
+  for (const auto& entry : fs::directory_iterator(dir_ / "tmp")) fs::remove_all(entry.path());  // interrupted writes
+  for (const auto& entry : fs::directory_iterator(dir_ / "volumes")) {
+    const fs::path file = entry.path();
+    if (file.extension() != ".vdb") continue;
+    const std::string id = file.stem().string();
+    std::string why;
+    StoredVolume volume{id, 0, nullptr};
+    std::string bytes = readFile(file);
+    if (!isValidId(id) || sha256Hex(bytes) != id) {
+      why = "its content does not match its name";
+    } else {
+      try {
+        fs::path sidecar = fs::path(file).replace_extension(".json");
+        volume.description = fs::exists(sidecar) ? nlohmann::json::parse(readFile(sidecar)) : describeVolume(file);
+        volume.bytes = bytes.size();
+      } catch (const std::exception& e) {
+        why = e.what();
+      }
+    }
+    if (!why.empty()) {
+      std::cerr << "haze-server: moving " << file << " aside to corrupt/: " << why << "\n";
+      fs::rename(file, dir_ / "corrupt" / (file.filename().string() + "." + uniqueSuffix()));
+      fs::remove(fs::path(file).replace_extension(".json"));
+      continue;
+    }
+    volumes_[id] = volume;
+  }
+}
+
+std::pair<StoredVolume, bool> VolumeStore::put(const std::string& body) {
+  const std::string id = sha256Hex(body);
+  if (auto existing = find(id)) return {*existing, false};
+  const fs::path tmp = dir_ / "tmp" / (id + "." + uniqueSuffix() + ".vdb");
+  StoredVolume volume{id, body.size(), nullptr};
+  try {
+    writeDurably(tmp, body);
+    volume.description = describeVolume(tmp);  // refuses what cannot be rendered
+  } catch (const Error& e) {
+    fs::remove(tmp);
+    // The loader names the temporary file; the client knows it as its upload.
+    std::string message = e.what();
+    if (message.rfind(tmp.string() + ": ", 0) == 0) message = message.substr(tmp.string().size() + 2);
+    throw Error(e.code(), "body", message);
+  }
+  const fs::path sidecarTmp = fs::path(tmp).replace_extension(".json");
+  writeDurably(sidecarTmp, volume.description.dump());
+  // The sidecar first: a volume file in place always has its description.
+  fs::rename(sidecarTmp, dir_ / "volumes" / (id + ".json"));
+  fs::rename(tmp, path(id));
+  syncDirectory(dir_ / "volumes");
+  std::lock_guard lock(mutex_);
+  volumes_[id] = volume;
+  return {volume, true};
+}
+
+std::optional<StoredVolume> VolumeStore::find(const std::string& id) const {
+  std::lock_guard lock(mutex_);
+  auto it = volumes_.find(id);
+  if (it == volumes_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::vector<StoredVolume> VolumeStore::list() const {
+  std::lock_guard lock(mutex_);
+  std::vector<StoredVolume> out;
+  for (const auto& [id, v] : volumes_) out.push_back(v);
+  return out;
+}
+
+bool VolumeStore::remove(const std::string& id) {
+  std::lock_guard lock(mutex_);
+  if (!volumes_.erase(id)) return false;
+  fs::remove(path(id));
+  fs::remove(dir_ / "volumes" / (id + ".json"));
+  syncDirectory(dir_ / "volumes");
+  return true;
+}
+
+fs::path VolumeStore::path(const std::string& id) const { return dir_ / "volumes" / (id + ".vdb"); }
+
+std::uint64_t VolumeStore::totalBytes() const {
+  std::lock_guard lock(mutex_);
+  std::uint64_t total = 0;
+  for (const auto& [id, v] : volumes_) total += v.bytes;
+  return total;
+}
+
+}  // namespace haze
