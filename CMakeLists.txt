@@ -28,11 +28,15 @@ find_package(PNG REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(glm REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 include(cmake/EmbedShaders.cmake)
 
 add_subdirectory(renderer)
 add_subdirectory(server)
+add_subdirectory(client)
 
 if(PROJECT_IS_TOP_LEVEL)
   enable_testing()

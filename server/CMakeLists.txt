@@ -1,7 +1,3 @@
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-find_package(OpenSSL REQUIRED)
-
 add_library(haze_sha256 STATIC sha256.cpp)
 target_include_directories(haze_sha256 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(haze_sha256 PUBLIC OpenSSL::Crypto PRIVATE haze_options)

@@ -123,7 +123,8 @@ int main(int argc, char** argv) {
     double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - requestStart).count();
     metrics.request(routeOf(req), res.status);
     std::string cache = res.get_header_value("X-Haze-AFM-Cache");
-    std::string volume = req.has_param("id") ? req.get_param_value("id") : res.get_header_value("X-Haze-Volume");
+    std::string volume = res.get_header_value("X-Haze-Volume");
+    if (volume.empty() && req.path.rfind("/v1/volumes/", 0) == 0) volume = req.path.substr(12, 64);
     std::fprintf(stderr, "%s %s %d %.1fms cache=%s volume=%s\n", req.method.c_str(), req.path.c_str(), res.status, ms,
                  cache.empty() ? "-" : cache.c_str(), volume.empty() ? "-" : volume.c_str());
   });

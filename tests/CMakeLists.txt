@@ -17,3 +17,12 @@ endforeach()
 
 add_test(NAME haze_render_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_haze_render.sh $<TARGET_FILE:haze-render>
          ${CMAKE_CURRENT_SOURCE_DIR})
+
+# The service, driven over HTTP.
+add_executable(test_server test_server.cpp)
+target_link_libraries(test_server PRIVATE haze_sha256 haze_options PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+                      GTest::gtest_main)
+target_compile_definitions(test_server PRIVATE HAZE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                           HAZE_SERVER_BINARY="$<TARGET_FILE:haze-server>")
+add_dependencies(test_server haze-server)
+gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,306 @@
+// haze-server over HTTP: the real server binary on a free port with a temporary data dir.
+#include <httplib.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <netinet/in.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "sha256.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string readFile(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+const fs::path kData = HAZE_TEST_DATA_DIR;
+const std::string kTorus = readFile(kData / "Autodesk_arnold-usd_torus01.vdb");
+const std::string kTorusId = haze::sha256Hex(kTorus);
+
+int freePort() {
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address);
+  socklen_t length = sizeof address;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
+  ::close(fd);
+  return ntohs(address.sin_port);
+}
+
+// A haze-server child process; stopped (SIGTERM) when destroyed.
+class Server {
+ public:
+  explicit Server(std::vector<std::string> extra = {}, fs::path dataDir = {}) : port_(freePort()) {
+    if (dataDir.empty()) {
+      std::string pattern = (fs::temp_directory_path() / "haze-server-test-XXXXXX").string();
+      dataDir = mkdtemp(pattern.data());
+    }
+    dataDir_ = dataDir;
+    std::vector<std::string> args = {HAZE_SERVER_BINARY, "--port", std::to_string(port_), "--data-dir", dataDir.string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (auto r = client().Get("/healthz"); r && r->status == 200) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    ADD_FAILURE() << "haze-server did not answer /healthz within 60 s";
+  }
+  ~Server() { stop(SIGTERM); }
+
+  void stop(int signal) {
+    if (pid_ <= 0) return;
+    ::kill(pid_, signal);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+  }
+
+  httplib::Client client(const std::string& token = "") const {
+    httplib::Client c("127.0.0.1", port_);
+    c.set_read_timeout(120, 0);
+    if (!token.empty()) c.set_bearer_token_auth(token.c_str());
+    return c;
+  }
+  const fs::path& dataDir() const { return dataDir_; }
+
+ private:
+  int port_;
+  pid_t pid_ = -1;
+  fs::path dataDir_;
+};
+
+httplib::Result upload(httplib::Client& c, const std::string& bytes) {
+  return c.Post("/v1/volumes", bytes, "application/octet-stream");
+}
+
+httplib::Result render(httplib::Client& c, json scene) {
+  return c.Post("/v1/render", scene.dump(), "application/json");
+}
+
+json smallScene() {
+  return {{"volume", kTorusId},
+          {"medium", {{"density_scale", 0.2}}},
+          {"quality", "draft"},
+          {"output", {{"width", 64}, {"height", 36}}}};
+}
+
+json errorOf(const httplib::Result& r) { return json::parse(r->body)["error"]; }
+
+// Width and height from a PNG's IHDR chunk.
+std::pair<int, int> pngSize(const std::string& png) {
+  auto be32 = [&](std::size_t at) {
+    return (std::uint32_t(std::uint8_t(png[at])) << 24) | (std::uint32_t(std::uint8_t(png[at + 1])) << 16) |
+           (std::uint32_t(std::uint8_t(png[at + 2])) << 8) | std::uint32_t(std::uint8_t(png[at + 3]));
+  };
+  return {int(be32(16)), int(be32(20))};
+}
+
+TEST(Server, UploadListDescribeDelete) {
+  Server server;
+  auto c = server.client();
+  auto first = upload(c, kTorus);
+  ASSERT_EQ(first->status, 201);
+  json v = json::parse(first->body);
+  EXPECT_EQ(v["id"], kTorusId);
+  EXPECT_EQ(v["grid"], "voxel_fog_density");
+  EXPECT_EQ(v["active_voxels"], 2450);
+  EXPECT_TRUE(v["world_bounds"]["min"].is_array());
+  auto again = upload(c, kTorus);
+  EXPECT_EQ(again->status, 200);
+  EXPECT_EQ(json::parse(again->body)["id"], kTorusId);
+  auto list = json::parse(c.Get("/v1/volumes")->body)["volumes"];
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0]["id"], kTorusId);
+  EXPECT_EQ(c.Get(("/v1/volumes/" + kTorusId).c_str())->status, 200);
+  auto bad = c.Get("/v1/volumes/../../etc/passwd");
+  EXPECT_NE(bad->status, 200);
+  EXPECT_EQ(c.Get("/v1/volumes/not-an-id")->status, 400);
+  EXPECT_EQ(c.Get(("/v1/volumes/" + std::string(64, 'a')).c_str())->status, 404);
+  EXPECT_EQ(c.Delete(("/v1/volumes/" + kTorusId).c_str())->status, 200);
+  EXPECT_EQ(c.Get(("/v1/volumes/" + kTorusId).c_str())->status, 404);
+  EXPECT_FALSE(fs::exists(server.dataDir() / "volumes" / (kTorusId + ".vdb")));
+}
+
+TEST(Server, RendersPngAndExrWithTimingsAndTheAfmCache) {
+  Server server;
+  auto c = server.client();
+  ASSERT_EQ(upload(c, kTorus)->status, 201);
+  json scene = smallScene();
+  auto png = render(c, scene);
+  ASSERT_EQ(png->status, 200) << png->body;
+  EXPECT_EQ(png->get_header_value("Content-Type"), "image/png");
+  EXPECT_EQ(png->body.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_EQ(pngSize(png->body), std::make_pair(64, 36));
+  std::string timing = png->get_header_value("Server-Timing");
+  EXPECT_NE(timing.find("light_map_0;dur="), std::string::npos) << timing;
+  EXPECT_NE(timing.find("camera;dur="), std::string::npos) << timing;
+  EXPECT_EQ(timing.find("shadow_map"), std::string::npos) << "no solids, no shadow-map pass: " << timing;
+  EXPECT_EQ(png->get_header_value("X-Haze-AFM-Cache"), "miss");
+
+  scene["camera"] = {{"position", {-6, 2, 25}}, {"look_at", {-6, 0, 5}}};
+  auto moved = render(c, scene);
+  EXPECT_EQ(moved->get_header_value("X-Haze-AFM-Cache"), "hit");
+  EXPECT_EQ(moved->get_header_value("Server-Timing").find("light_map"), std::string::npos);
+  scene["lights"] = {{{"type", "directional"}, {"direction", {-1, -1, -0.5}}, {"intensity", 3}, {"color", {1, 0.5, 0.2}}}};
+  EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "hit") << "a colour change keeps the map";
+  scene["lights"][0]["direction"] = {1, -1, 0};
+  EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "miss") << "a new direction needs a new map";
+
+  scene["output"]["format"] = "exr";
+  auto exr = c.Post(("/v1/volumes/" + kTorusId + "/render").c_str(), scene.dump(), "application/json");
+  ASSERT_EQ(exr->status, 200);
+  EXPECT_EQ(exr->get_header_value("Content-Type"), "image/x-exr");
+  EXPECT_EQ(exr->body.substr(0, 4), std::string("\x76\x2f\x31\x01", 4));
+
+  auto metrics = c.Get("/metrics");
+  ASSERT_EQ(metrics->status, 200);
+  EXPECT_NE(metrics->body.find("haze_afm_cache_hits_total 3"), std::string::npos) << metrics->body;  // camera, colour, exr
+  EXPECT_NE(metrics->body.find("haze_afm_cache_misses_total 2"), std::string::npos);
+  EXPECT_NE(metrics->body.find("haze_requests_total{route=\"/v1/render\",status=\"200\"} 4"), std::string::npos);
+  EXPECT_NE(metrics->body.find("haze_stored_volumes 1"), std::string::npos);
+}
+
+TEST(Server, ErrorsAreJsonWithTheStatusAndTheField) {
+  Server server({"--max-json-kb", "1", "--max-upload-mb", "1"});
+  auto c = server.client();
+  ASSERT_EQ(upload(c, kTorus)->status, 201);
+  auto expect = [&](const httplib::Result& r, int status, const std::string& code, const json& field) {
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, status) << r->body;
+    json e = errorOf(r);
+    EXPECT_EQ(e["code"], code) << r->body;
+    EXPECT_EQ(e["field"], field) << r->body;
+    EXPECT_TRUE(e["message"].is_string());
+  };
+  expect(c.Post("/v1/render", "{not json", "application/json"), 400, "invalid_scene", "scene");
+  json s = smallScene();
+  s["colour"] = 1;
+  expect(render(c, s), 400, "invalid_scene", "colour");
+  s = smallScene();
+  s["camera"] = {{"fov_y_deg", 180}};
+  expect(render(c, s), 400, "invalid_scene", "camera.fov_y_deg");
+  s = smallScene();
+  s["volume"] = std::string(64, 'b');
+  expect(render(c, s), 404, "not_found", "volume");
+  s["volume"] = "../etc/passwd";
+  expect(render(c, s), 400, "invalid_scene", "volume");
+  expect(c.Post(("/v1/volumes/" + std::string(64, 'c') + "/render").c_str(), smallScene().dump(), "application/json"),
+         404, "not_found", "id");
+  expect(c.Post(("/v1/volumes/" + kTorusId + "/render").c_str(), json{{"volume", std::string(64, 'd')}}.dump(),
+                "application/json"),
+         400, "invalid_scene", "volume");
+  expect(c.Get("/no/such/route"), 404, "not_found", nullptr);
+  expect(upload(c, readFile(kData / "elliotchance_vsql_test.vdb")), 415, "not_openvdb", "body");
+  expect(upload(c, readFile(kData / "ImageEngine_cortex_sphere.vdb")), 400, "invalid_volume", "body");
+  expect(upload(c, readFile(kData / "ImageEngine_cortex_smoke.vdb")), 413, "payload_too_large", nullptr);
+  s = smallScene();
+  s["grid"] = std::string(2000, 'x');
+  expect(render(c, s), 413, "payload_too_large", nullptr);
+  // Refused uploads leave nothing behind.
+  EXPECT_EQ(json::parse(c.Get("/v1/volumes")->body)["volumes"].size(), 1u);
+  std::size_t files = 0;
+  for (const auto& e : fs::directory_iterator(server.dataDir() / "volumes")) files += e.is_regular_file();
+  EXPECT_EQ(files, 2u) << "the torus and its description";
+  EXPECT_TRUE(fs::is_empty(server.dataDir() / "tmp"));
+  // And the server still renders.
+  EXPECT_EQ(render(c, smallScene())->status, 200);
+}
+
+TEST(Server, VolumesSurviveKillNineAndRestart) {
+  fs::path dataDir;
+  {
+    Server server;
+    auto c = server.client();
+    ASSERT_EQ(upload(c, kTorus)->status, 201);
+    dataDir = server.dataDir();
+    server.stop(SIGKILL);
+  }
+  // A corrupt file in the store is moved aside, never served.
+  std::ofstream(dataDir / "volumes" / (std::string(64, 'e') + ".vdb")) << "garbage";
+  Server again({}, dataDir);
+  auto c = again.client();
+  auto list = json::parse(c.Get("/v1/volumes")->body)["volumes"];
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0]["id"], kTorusId);
+  EXPECT_EQ(render(c, smallScene())->status, 200);
+  EXPECT_FALSE(fs::is_empty(dataDir / "corrupt"));
+}
+
+TEST(Server, TokenGuardsEverythingButHealthz) {
+  Server server({"--token", "s3cret"});
+  auto anonymous = server.client();
+  EXPECT_EQ(anonymous.Get("/healthz")->status, 200);
+  EXPECT_EQ(anonymous.Get("/v1/volumes")->status, 401);
+  EXPECT_EQ(errorOf(anonymous.Get("/metrics"))["code"], "unauthorized");
+  auto wrong = server.client("s3creT");
+  EXPECT_EQ(wrong.Get("/v1/volumes")->status, 401);
+  EXPECT_EQ(upload(wrong, kTorus)->status, 401);
+  auto right = server.client("s3cret");
+  EXPECT_EQ(right.Get("/v1/volumes")->status, 200);
+  EXPECT_EQ(upload(right, kTorus)->status, 201);
+}
+
+TEST(Server, ConcurrentClientsGetCorrectImagesAndAFloodGets503) {
+  Server server({"--queue", "2"});
+  auto c = server.client();
+  ASSERT_EQ(upload(c, kTorus)->status, 201);
+  const std::string expected = render(c, smallScene())->body;
+  // Three clients at once fit the queue (one rendering, two waiting) and get the same image.
+  std::vector<std::thread> threads;
+  std::atomic<int> same{0};
+  for (int i = 0; i < 3; ++i)
+    threads.emplace_back([&] {
+      auto client = server.client();
+      auto r = render(client, smallScene());
+      if (r && r->status == 200 && r->body == expected) same++;
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(same, 3);
+  // A flood of slower renders beyond the queue: some are refused with 503 and Retry-After.
+  json slow = smallScene();
+  slow["method"] = "dual";
+  slow["output"] = {{"width", 320}, {"height", 180}};
+  std::atomic<int> ok{0}, refused{0}, other{0};
+  threads.clear();
+  for (int i = 0; i < 12; ++i)
+    threads.emplace_back([&] {
+      auto client = server.client();
+      auto r = render(client, slow);
+      if (r && r->status == 200) ok++;
+      else if (r && r->status == 503 && r->get_header_value("Retry-After") == "1") refused++;
+      else other++;
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_GT(ok, 0);
+  EXPECT_GT(refused, 0);
+  EXPECT_EQ(other, 0);
+  EXPECT_EQ(c.Get("/healthz")->status, 200);
+}
+
+}  // namespace
