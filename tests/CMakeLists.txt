@@ -26,3 +26,4 @@ target_compile_definitions(test_server PRIVATE HAZE_TEST_DATA_DIR="${CMAKE_CURRE
                            HAZE_SERVER_BINARY="$<TARGET_FILE:haze-server>")
 add_dependencies(test_server haze-server)
 gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+add_test(NAME openapi_matches_routes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_openapi.py ${PROJECT_SOURCE_DIR})
