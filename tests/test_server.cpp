@@ -73,12 +73,14 @@ class Server {
   }
   ~Server() { stop(SIGTERM); }
 
-  void stop(int signal) {
-    if (pid_ <= 0) return;
+  // Sends `signal` and waits for the process; returns its wait status.
+  int stop(int signal) {
+    if (pid_ <= 0) return 0;
     ::kill(pid_, signal);
     int status = 0;
     ::waitpid(pid_, &status, 0);
     pid_ = -1;
+    return status;
   }
 
   httplib::Client client(const std::string& token = "") const {
@@ -301,6 +303,26 @@ TEST(Server, ConcurrentClientsGetCorrectImagesAndAFloodGets503) {
   EXPECT_GT(refused, 0);
   EXPECT_EQ(other, 0);
   EXPECT_EQ(c.Get("/healthz")->status, 200);
+}
+
+TEST(Server, SigtermLetsTheRenderInFlightFinish) {
+  Server server;
+  auto c = server.client();
+  ASSERT_EQ(upload(c, kTorus)->status, 201);
+  json slow = smallScene();
+  slow["method"] = "dual";
+  slow["output"] = {{"width", 640}, {"height", 360}};
+  std::atomic<int> status{0};
+  std::thread inFlight([&] {
+    auto client = server.client();
+    auto r = render(client, slow);
+    status = r ? r->status : -1;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the render is under way
+  int exit = server.stop(SIGTERM);
+  inFlight.join();
+  EXPECT_TRUE(WIFEXITED(exit) && WEXITSTATUS(exit) == 0) << "wait status " << exit;
+  EXPECT_EQ(status, 200);
 }
 
 }  // namespace
