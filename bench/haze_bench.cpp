@@ -23,17 +23,6 @@ double median(std::vector<double> values) {
   return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-double relativeRmse(const Image& a, const Image& b) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
-    if (i % 4 == 3) continue;
-    double d = double(a.rgba[i]) - b.rgba[i];
-    num += d * d;
-    den += double(b.rgba[i]) * b.rgba[i];
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
-
 // Median milliseconds of `pass` over `runs` renders (after one warm-up that compiles shaders).
 template <typename Render>
 double timePass(int runs, const std::string& pass, Render&& render) {

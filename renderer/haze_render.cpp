@@ -1,6 +1,7 @@
 // haze-render: renders one scene file locally to PNG or EXR, no server.
 // Exit codes: 0 rendered; 1 no GPU/GL or an internal failure; 2 bad usage, scene or volume.
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>

@@ -108,6 +108,17 @@ Image decodeExr(const std::filesystem::path& path) {
   return image;
 }
 
+double relativeRmse(const Image& actual, const Image& reference) {
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < actual.rgba.size(); ++i) {
+    if (i % 4 == 3) continue;
+    double d = double(actual.rgba[i]) - reference.rgba[i];
+    num += d * d;
+    den += double(reference.rgba[i]) * reference.rgba[i];
+  }
+  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+}
+
 void writeFile(const std::filesystem::path& file, const std::vector<unsigned char>& bytes) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));

@@ -20,6 +20,10 @@ std::vector<unsigned char> encodePng(const Image& image, double exposure, bool t
 std::vector<unsigned char> encodeExr(const Image& image, bool half);
 Image decodeExr(const std::filesystem::path& file);
 
+// sqrt(sum of squared RGB differences / sum of squared reference RGB): the error figure of the
+// tests and benchmarks.
+double relativeRmse(const Image& actual, const Image& reference);
+
 void writeFile(const std::filesystem::path& file, const std::vector<unsigned char>& bytes);
 
 }  // namespace haze

@@ -110,18 +110,13 @@ RenderResult RenderService::render(const Scene& scene) {
       const std::string key = lightMapKey(scene.volume, scene, int(i));
       auto it = maps_.begin();
       while (it != maps_.end() && it->key != key) ++it;
-      if (it != maps_.end()) {
-        maps_.splice(maps_.begin(), maps_, it);
-      } else {
+      if (it == maps_.end()) {
         result.afmCacheHit = false;
-        maps_.push_front({key, renderer_->buildLightMap(volume, scene, int(i), result.times)});
+        it = maps_.insert(maps_.begin(), {key, renderer_->buildLightMap(volume, scene, int(i), result.times)});
+      } else {
+        maps_.splice(maps_.begin(), maps_, it);  // most recently used; list nodes never move
       }
-    }
-    // Pointers after all insertions: list nodes stay put, so they remain valid.
-    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
-      const std::string key = lightMapKey(scene.volume, scene, int(i));
-      for (const CachedMap& m : maps_)
-        if (m.key == key) { maps.push_back(&m.map); break; }
+      maps.push_back(&it->map);
     }
   }
   result.image = renderer_->render(volume, scene, maps, result.times);

@@ -76,17 +76,6 @@ Image renderFile(const std::filesystem::path& file, Scene scene, PassTimes* time
   return renderer().renderScene(gpu, scene, times ? *times : local);
 }
 
-double relativeRmse(const Image& a, const Image& b) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.rgba.size(); ++i) {
-    if (i % 4 == 3) continue;
-    double d = double(a.rgba[i]) - b.rgba[i];
-    num += d * d;
-    den += double(b.rgba[i]) * b.rgba[i];
-  }
-  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
-}
-
 double maxAbsDifference(const Image& a, const Image& b) {
   double worst = 0;
   for (std::size_t i = 0; i < a.rgba.size(); ++i) worst = std::max(worst, std::abs(double(a.rgba[i]) - b.rgba[i]));
