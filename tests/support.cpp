@@ -33,11 +33,17 @@ std::filesystem::path outputDir() {
   return dir;
 }
 std::filesystem::path tempDir() {
-  static std::filesystem::path dir = [] {
-    std::string pattern = (std::filesystem::temp_directory_path() / "haze-test-XXXXXX").string();
-    return std::filesystem::path(mkdtemp(pattern.data()));
-  }();
-  return dir;
+  // Made on first use, removed when the test binary exits.
+  struct TempDir {
+    std::filesystem::path path;
+    TempDir() {
+      std::string pattern = (std::filesystem::temp_directory_path() / "haze-test-XXXXXX").string();
+      path = mkdtemp(pattern.data());
+    }
+    ~TempDir() { std::filesystem::remove_all(path); }
+  };
+  static TempDir dir;
+  return dir.path;
 }
 
 std::filesystem::path writeVdb(const std::string& fileName, const std::vector<GridSpec>& specs) {

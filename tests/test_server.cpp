@@ -45,16 +45,19 @@ int freePort() {
   return ntohs(address.sin_port);
 }
 
-// A haze-server child process; stopped (SIGTERM) when destroyed.
+fs::path makeTempDir() {
+  std::string pattern = (fs::temp_directory_path() / "haze-server-test-XXXXXX").string();
+  return mkdtemp(pattern.data());
+}
+
+// A haze-server child process; stopped (SIGTERM) when destroyed. Without a data dir it makes
+// a temporary one and removes it afterwards.
 class Server {
  public:
-  explicit Server(std::vector<std::string> extra = {}, fs::path dataDir = {}) : port_(freePort()) {
-    if (dataDir.empty()) {
-      std::string pattern = (fs::temp_directory_path() / "haze-server-test-XXXXXX").string();
-      dataDir = mkdtemp(pattern.data());
-    }
-    dataDir_ = dataDir;
-    std::vector<std::string> args = {HAZE_SERVER_BINARY, "--port", std::to_string(port_), "--data-dir", dataDir.string()};
+  explicit Server(std::vector<std::string> extra = {}, fs::path dataDir = {})
+      : port_(freePort()), ownsDataDir_(dataDir.empty()) {
+    dataDir_ = ownsDataDir_ ? makeTempDir() : dataDir;
+    std::vector<std::string> args = {HAZE_SERVER_BINARY, "--port", std::to_string(port_), "--data-dir", dataDir_.string()};
     args.insert(args.end(), extra.begin(), extra.end());
     pid_ = ::fork();
     if (pid_ == 0) {
@@ -71,7 +74,10 @@ class Server {
     }
     ADD_FAILURE() << "haze-server did not answer /healthz within 60 s";
   }
-  ~Server() { stop(SIGTERM); }
+  ~Server() {
+    stop(SIGTERM);
+    if (ownsDataDir_) fs::remove_all(dataDir_);
+  }
 
   // Sends `signal` and waits for the process; returns its wait status.
   int stop(int signal) {
@@ -94,6 +100,7 @@ class Server {
  private:
   int port_;
   pid_t pid_ = -1;
+  bool ownsDataDir_;
   fs::path dataDir_;
 };
 
@@ -235,12 +242,11 @@ TEST(Server, ErrorsAreJsonWithTheStatusAndTheField) {
 }
 
 TEST(Server, VolumesSurviveKillNineAndRestart) {
-  fs::path dataDir;
+  const fs::path dataDir = makeTempDir();
   {
-    Server server;
+    Server server({}, dataDir);
     auto c = server.client();
     ASSERT_EQ(upload(c, kTorus)->status, 201);
-    dataDir = server.dataDir();
     server.stop(SIGKILL);
   }
   // A corrupt file in the store is moved aside, never served.
@@ -252,6 +258,8 @@ TEST(Server, VolumesSurviveKillNineAndRestart) {
   EXPECT_EQ(list[0]["id"], kTorusId);
   EXPECT_EQ(render(c, smallScene())->status, 200);
   EXPECT_FALSE(fs::is_empty(dataDir / "corrupt"));
+  again.stop(SIGTERM);
+  fs::remove_all(dataDir);
 }
 
 TEST(Server, TokenGuardsEverythingButHealthz) {
