@@ -56,7 +56,17 @@ std::filesystem::path writeVdb(const std::string& fileName, const std::vector<Gr
     openvdb::Mat4d m;
     for (int r = 0; r < 4; ++r)
       for (int c = 0; c < 4; ++c) m(r, c) = spec.worldFromIndex[r][c];
-    grid->setTransform(openvdb::math::Transform::createLinearTransform(m));
+    glm::dvec3 scale(spec.worldFromIndex[0][0], spec.worldFromIndex[1][1], spec.worldFromIndex[2][2]);
+    bool axisAligned = glm::dmat3(spec.worldFromIndex) == glm::dmat3(glm::dvec3(scale.x, 0, 0),
+                                                                      glm::dvec3(0, scale.y, 0), glm::dvec3(0, 0, scale.z));
+    if (axisAligned) {  // a scale-translate map: OpenVDB refuses affine maps of tiny determinant
+      auto transform = openvdb::math::Transform::createLinearTransform(1.0);
+      transform->preScale(openvdb::Vec3d(scale.x, scale.y, scale.z));
+      transform->postTranslate(openvdb::Vec3d(spec.worldFromIndex[3][0], spec.worldFromIndex[3][1], spec.worldFromIndex[3][2]));
+      grid->setTransform(transform);
+    } else {
+      grid->setTransform(openvdb::math::Transform::createLinearTransform(m));
+    }
     auto accessor = grid->getAccessor();
     if (spec.asTiles) {
       for (int z = spec.min.z; z <= spec.max.z; z += 8)

@@ -1,5 +1,7 @@
 // Stiff and extreme cases, in both methods: every pixel finite, radiance >= 0, alpha in [0, 1],
 // and afm still close to dual where the case allows a comparison.
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 
@@ -38,7 +40,9 @@ Light pointLight(glm::dvec3 position, double intensity = 1) {
 // than dual at the same quality is, give or take 3% relative RMSE: the draft map's own budget
 // (8 coefficients, 256 texels; its shadow map blurs solid shadow edges by a texel).
 // Returns afm's relative RMSE against dual at the same quality: the difference the map makes.
-double checkBoth(const std::filesystem::path& file, Scene scene, const std::string& name) {
+// `boundError` false: the case is too stiff for both methods at draft quality (issue 4's
+// stability work); only validity is checked and the errors are printed.
+double checkBoth(const std::filesystem::path& file, Scene scene, const std::string& name, bool boundError = true) {
   scene.method = Method::Afm;
   Image afm = renderFile(file, scene);
   scene.method = Method::Dual;
@@ -52,7 +56,9 @@ double checkBoth(const std::filesystem::path& file, Scene scene, const std::stri
   double afmError = relativeRmse(afm, reference), dualError = relativeRmse(dual, reference);
   std::cout << name << ": relative RMSE of afm against dual " << error << "; against fine dual: afm " << afmError
             << ", dual " << dualError << "\n";
-  EXPECT_LE(afmError, 1.25 * dualError + 0.03) << name;
+  if (boundError) {
+    EXPECT_LE(afmError, 1.25 * dualError + 0.03) << name;
+  }
   if (testing::Test::HasFailure() || envFlag("HAZE_SAVE_IMAGES")) saveImages("stability-" + name, afm, &dual);
   return error;
 }
@@ -180,6 +186,107 @@ TEST(Stability, SolidsSpotLightsAndSeveralLights) {
   scene.output.height = 54;
   // The shadow map's texels blur shadow edges that dual traces exactly.
   EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "solids"), 0.1);
+}
+
+}  // namespace
+}  // namespace haze::test
+
+namespace haze::test {
+namespace {
+
+// A cube of n^3 voxels of size h whose index box starts at `origin` world units (a translation).
+std::filesystem::path placedCube(int n, double h, glm::dvec3 origin, const std::string& name) {
+  GridSpec spec;
+  spec.max = glm::ivec3(n - 1);
+  spec.worldFromIndex = glm::scale(glm::translate(glm::dmat4(1.0), origin), glm::dvec3(h));
+  return writeVdb(name, {spec});
+}
+
+// The same scene scaled by `scale` and moved by `offset` must give the same image: the march
+// runs in a local frame, so neither tiny nor huge scales nor a far origin cost float precision.
+TEST(Stability, TinyAndHugeScalesFarFromTheOriginRenderLikeUnitScale) {
+  const int n = 16;
+  auto render = [&](double scale, glm::dvec3 offset, Method method) {
+    auto file = placedCube(n, scale / n, offset, "placed-" + std::to_string(std::lround(std::log10(scale))) + ".vdb");
+    Scene scene = smallScene();
+    scene.method = method;
+    scene.densityScale = 2.0 / scale;  // the same optical depth at every scale
+    Light point = pointLight(offset + scale * glm::dvec3(1.5, 1.2, 1.3), 3 * scale * scale);
+    scene.lights = {defaultLight(), point};
+    Camera camera;
+    camera.position = offset + scale * glm::dvec3(0.5, 0.5, 2.5);
+    camera.forward = {0, 0, -1};
+    camera.fovYDeg = 40;
+    scene.camera = camera;
+    return renderFile(file, scene);
+  };
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Image unit = render(1, glm::dvec3(0), method);
+    ASSERT_GT(*std::max_element(unit.rgba.begin(), unit.rgba.end()), 0.05f) << "a lit image to compare";
+    for (double scale : {1e-4 * n, 1e4 * n}) {  // voxel sizes 1e-4 and 1e4
+      Image far = render(scale, glm::dvec3(1e6, -1e6, 1e6), method);
+      EXPECT_EQ(invalidPixels(far), 0);
+      double error = relativeRmse(far, unit);
+      std::cout << methodName(method) << " voxel size " << scale / n << " at 1e6 from the origin: relative RMSE against unit scale "
+                << error << "\n";
+      EXPECT_LT(error, 1e-3) << methodName(method) << " scale " << scale;
+    }
+  }
+}
+
+TEST(Stability, ExtremeDensitiesAnisotropyAndFieldOfView) {
+  GridSpec spec;
+  spec.max = glm::ivec3(15);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 16));
+  spec.value = [](glm::ivec3 i) { return (i.x + i.y + i.z) % 3 == 0 ? 1000.0f : 0.5f; };
+  auto file = writeVdb("extreme.vdb", {spec});
+  Scene scene = smallScene();
+  scene.densityScale = 1e5;
+  checkBoth(file, scene, "density-1e5-values-1e3", false);
+  for (double g : {0.999, -0.999}) {
+    Scene s = smallScene();
+    s.anisotropy = g;
+    s.densityScale = 2;
+    checkBoth(cube(16, 1.0 / 16), s, g > 0 ? "anisotropy+0.999" : "anisotropy-0.999");
+  }
+  Scene narrow = smallScene();
+  narrow.densityScale = 2;
+  Camera camera;
+  camera.position = {0.5, 0.5, 3};
+  camera.forward = {0, 0, -1};
+  camera.fovYDeg = 0.01;
+  narrow.camera = camera;
+  checkBoth(cube(16, 1.0 / 16), narrow, "fov-0.01");
+}
+
+TEST(Stability, CameraOnTheBoundaryThinSlabAndRodEndOn) {
+  Scene scene = smallScene();
+  scene.densityScale = 2;
+  Camera onFace;
+  onFace.position = {0.5 - 0.5 / 16, 0.5 - 0.5 / 16, 1 - 0.5 / 16 + 0.5 / 16};  // on the medium box's +z face
+  onFace.forward = {0, 0, -1};
+  onFace.fovYDeg = 60;
+  scene.camera = onFace;
+  checkBoth(cube(16, 1.0 / 16), scene, "camera-on-boundary");
+
+  GridSpec slab;
+  slab.min = {0, 0, 0};
+  slab.max = {31, 31, 0};  // one voxel thick
+  slab.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 32));
+  slab.value = [](glm::ivec3) { return 40.0f; };
+  checkBoth(writeVdb("thin-slab.vdb", {slab}), smallScene(), "one-voxel-slab");
+
+  GridSpec rod;
+  rod.max = {511, 3, 3};
+  rod.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 64));
+  Scene endOn = smallScene();
+  endOn.densityScale = 0.5;
+  Camera camera;
+  camera.position = {12, 2.0 / 64, 2.0 / 64};  // on the rod's axis, looking down it
+  camera.forward = {-1, 0, 0};
+  camera.fovYDeg = 5;
+  endOn.camera = camera;
+  checkBoth(writeVdb("rod.vdb", {rod}), endOn, "rod-end-on");
 }
 
 }  // namespace
