@@ -16,9 +16,10 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: haze-render SCENE.json -o OUT.png|OUT.exr [--stats]\n"
+    "usage: haze-render SCENE.json -o OUT.png|OUT.exr [--stats [--compare-dual]]\n"
     "  The output format follows the extension of OUT. --stats prints one JSON object\n"
-    "  (method, passes with milliseconds, map parameters, image size) to standard output.\n";
+    "  (method, passes with milliseconds, map parameters, image size) to standard output;\n"
+    "  --compare-dual adds the image's error against method dual at the same quality.\n";
 
 double msSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -28,16 +29,17 @@ double msSince(std::chrono::steady_clock::time_point start) {
 
 int main(int argc, char** argv) {
   std::filesystem::path scenePath, outPath;
-  bool stats = false;
+  bool stats = false, compareDual = false;
   for (int i = 1; i < argc; ++i) {
     std::string arg = argv[i];
     if (arg == "-o" && i + 1 < argc) outPath = argv[++i];
     else if (arg == "--stats") stats = true;
+    else if (arg == "--compare-dual") compareDual = true;
     else if (arg == "-h" || arg == "--help") { std::cout << kUsage; return 0; }
     else if (!arg.empty() && arg[0] != '-' && scenePath.empty()) scenePath = arg;
     else { std::cerr << "haze-render: unexpected argument '" << arg << "'\n" << kUsage; return 2; }
   }
-  if (scenePath.empty() || outPath.empty()) { std::cerr << kUsage; return 2; }
+  if (scenePath.empty() || outPath.empty() || (compareDual && !stats)) { std::cerr << kUsage; return 2; }
   std::string extension = outPath.extension().string();
   if (extension != ".png" && extension != ".exr") {
     std::cerr << "haze-render: " << outPath.string() << ": the output must end in .png or .exr\n";
@@ -90,6 +92,17 @@ int main(int argc, char** argv) {
           {"gpu", {{"platform", context.info().platform}, {"renderer", context.info().renderer},
                    {"version", context.info().version}}},
       };
+      if (compareDual) {
+        haze::Scene dual = scene;
+        dual.method = haze::Method::Dual;
+        haze::PassTimes dualTimes;
+        haze::Image reference = renderer.renderScene(gpuVolume, dual, dualTimes);
+        double psnr = haze::psnr8bit(image, reference, scene.output.exposure);
+        out["compare_dual"] = {{"relative_rmse", haze::relativeRmse(image, reference)},
+                               {"max_abs", haze::maxAbsDifference(image, reference)},
+                               {"psnr_8bit_db", std::isfinite(psnr) ? nlohmann::json(psnr) : nlohmann::json("inf")},
+                               {"dual_ms", std::round(dualTimes.total() * 1000) / 1000}};
+      }
       std::cout << out.dump() << "\n";
     }
     return 0;

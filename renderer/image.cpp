@@ -119,6 +119,27 @@ double relativeRmse(const Image& actual, const Image& reference) {
   return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
 }
 
+double maxAbsDifference(const Image& actual, const Image& reference) {
+  double worst = 0;
+  for (std::size_t i = 0; i < actual.rgba.size(); ++i)
+    worst = std::max(worst, std::abs(double(actual.rgba[i]) - reference.rgba[i]));
+  return worst;
+}
+
+double psnr8bit(const Image& actual, const Image& reference, double exposure) {
+  const float scale = static_cast<float>(std::exp2(exposure));
+  double squared = 0;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < actual.rgba.size(); ++i) {
+    if (i % 4 == 3) continue;
+    double d = double(toSrgb8(actual.rgba[i] * scale)) - toSrgb8(reference.rgba[i] * scale);
+    squared += d * d;
+    ++count;
+  }
+  double mse = squared / double(std::max<std::size_t>(count, 1));
+  return mse > 0 ? 10 * std::log10(255.0 * 255.0 / mse) : INFINITY;
+}
+
 void writeFile(const std::filesystem::path& file, const std::vector<unsigned char>& bytes) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));

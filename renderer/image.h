@@ -23,6 +23,10 @@ Image decodeExr(const std::filesystem::path& file);
 // sqrt(sum of squared RGB differences / sum of squared reference RGB): the error figure of the
 // tests and benchmarks.
 double relativeRmse(const Image& actual, const Image& reference);
+double maxAbsDifference(const Image& actual, const Image& reference);  // over RGBA
+// PSNR in dB of the 8-bit sRGB images (RGB, exposure applied) that PNG output would hold;
+// infinite when they are identical.
+double psnr8bit(const Image& actual, const Image& reference, double exposure);
 
 void writeFile(const std::filesystem::path& file, const std::vector<unsigned char>& bytes);
 

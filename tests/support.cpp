@@ -92,12 +92,6 @@ Image renderFile(const std::filesystem::path& file, Scene scene, PassTimes* time
   return renderer().renderScene(gpu, scene, times ? *times : local);
 }
 
-double maxAbsDifference(const Image& a, const Image& b) {
-  double worst = 0;
-  for (std::size_t i = 0; i < a.rgba.size(); ++i) worst = std::max(worst, std::abs(double(a.rgba[i]) - b.rgba[i]));
-  return worst;
-}
-
 void saveImages(const std::string& name, const Image& actual, const Image* expected) {
   writeFile(outputDir() / (name + ".png"), encodePng(actual, 0, false));
   if (!expected) return;

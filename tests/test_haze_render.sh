@@ -31,6 +31,13 @@ assert {"light_map_0", "shadow_map_0", "camera"} <= set(s["passes"]), s["passes"
 assert s["quality"]["preset"] == "draft" and s["quality"]["coefficients"] == 8, s["quality"]
 PY
 
+"$render" "$work/scenes/torus.json" -o "$work/cmp.png" --stats --compare-dual >"$work/compare.json"
+check "compare-dual reports the error against dual" python3 - "$work/compare.json" <<'PY'
+import json, sys
+c = json.load(open(sys.argv[1]))["compare_dual"]
+assert 0 < c["relative_rmse"] < 0.1 and 0 < c["max_abs"] < 1 and c["psnr_8bit_db"] > 25 and c["dual_ms"] > 0, c
+PY
+
 "$render" "$work/scenes/torus.json" -o "$work/torus.exr"
 check "exr magic" test "$(head -c 4 "$work/torus.exr" | od -An -tx1 | tr -d ' \n')" = "762f3101"
 
