@@ -12,29 +12,12 @@
 
 #include "egl_context.h"
 #include "renderer.h"
+#include "timing.h"
 
 namespace {
 
 using namespace haze;
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  std::size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
-// Median milliseconds of `pass` over `runs` renders (after one warm-up that compiles shaders).
-template <typename Render>
-double timePass(int runs, const std::string& pass, Render&& render) {
-  std::vector<double> samples;
-  for (int i = 0; i <= runs; ++i) {
-    PassTimes times;
-    render(times);
-    for (const auto& [name, ms] : times.ms)
-      if (name == pass && i > 0) samples.push_back(ms);
-  }
-  return median(samples);
-}
+using bench::timePass;
 
 }  // namespace
 

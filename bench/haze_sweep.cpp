@@ -1,0 +1,153 @@
+// haze-sweep: the error-versus-time study. For three real volumes (dense smoke, thin cloud,
+// the sharp-edged Bifrost torus) under a sun and a grazing point light, it varies one
+// quality parameter at a time around `preview` (with a 256-texel map) for afm (coefficients, light steps, view
+// steps, map size) and dual (light steps, view steps), and writes one CSV row per
+// configuration: median milliseconds of the map build and of the camera pass (GPU work
+// finished before each clock stops), and the error against a converged reference (dual at
+// 1024 light and view steps, whose own difference from 2048 steps is in every row).
+//   haze-sweep OUT.csv [--runs N] [--width W --height H]
+// scripts/plot-error-vs-time draws docs/error-vs-time.png from the CSV.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "egl_context.h"
+#include "renderer.h"
+#include "timing.h"
+
+namespace {
+
+using namespace haze;
+
+struct VolumeCase {
+  const char* name;
+  const char* file;
+  double densityScale;
+};
+
+struct Config {
+  Method method;
+  std::string parameter;  // the one varied
+  int value;
+  Quality quality;
+};
+
+std::vector<Config> configs() {
+  // `preview` with a 256-texel map, so the sweep fits in minutes on llvmpipe; the map_size
+  // series covers 128 to 1024.
+  Quality base = qualityPreset("preview");
+  base.mapSize = 256;
+  std::vector<Config> out;
+  auto vary = [&](Method method, const std::string& parameter, std::vector<int> values) {
+    for (int v : values) {
+      Quality q = base;
+      if (parameter == "coefficients") q.coefficients = v;
+      if (parameter == "light_steps") q.lightSteps = v;
+      if (parameter == "view_steps") q.viewSteps = v;
+      if (parameter == "map_size") q.mapSize = v;
+      out.push_back({method, parameter, v, q});
+    }
+  };
+  vary(Method::Afm, "coefficients", {4, 8, 16, 24, 32});
+  vary(Method::Afm, "light_steps", {32, 64, 128, 256});
+  vary(Method::Afm, "view_steps", {32, 64, 128, 256, 512});
+  vary(Method::Afm, "map_size", {128, 256, 512, 1024});
+  vary(Method::Dual, "light_steps", {16, 32, 64, 128, 256, 512});
+  vary(Method::Dual, "view_steps", {32, 64, 128, 256, 512});
+  return out;
+}
+
+double psnrOrCap(double psnr) { return std::isfinite(psnr) ? psnr : 99.0; }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') {
+    std::cerr << "usage: haze-sweep OUT.csv [--runs N] [--width W --height H]\n";
+    return 2;
+  }
+  const std::string csvPath = argv[1];
+  int runs = 3, width = 320, height = 180;
+  for (int i = 2; i + 1 < argc; i += 2) {
+    std::string arg = argv[i];
+    if (arg == "--runs") runs = std::stoi(argv[i + 1]);
+    else if (arg == "--width") width = std::stoi(argv[i + 1]);
+    else if (arg == "--height") height = std::stoi(argv[i + 1]);
+    else { std::cerr << "haze-sweep: unknown option " << arg << "\n"; return 2; }
+  }
+  const std::vector<VolumeCase> volumes = {
+      {"dense smoke", "ImageEngine_cortex_smoke.vdb", 1.0},
+      {"thin cloud", "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb", 20.0},
+      {"sharp-edged torus", "Autodesk_arnold-usd_torus01.vdb", 0.2},
+  };
+  try {
+    EglContext context;
+    Renderer renderer;
+    std::ofstream csv(csvPath);
+    csv << "volume,light,method,parameter,value,map_size,coefficients,light_steps,view_steps,"
+           "map_ms,camera_ms,total_ms,relative_rmse,max_abs,psnr_8bit_db,reference_self_rmse\n";
+    std::fprintf(stderr, "haze-sweep: %s, %dx%d, median of %d runs\n", context.info().renderer.c_str(), width, height,
+                 runs);
+    for (const VolumeCase& v : volumes) {
+      Volume volume = loadVolume(std::string(HAZE_BENCH_DATA_DIR) + "/" + v.file);
+      GpuVolume gpu = renderer.upload(volume);
+      glm::dvec3 lo(INFINITY), hi(-INFINITY);
+      for (const auto& c : volume.worldCorners()) {
+        lo = glm::min(lo, c);
+        hi = glm::max(hi, c);
+      }
+      const glm::dvec3 centre = 0.5 * (lo + hi);
+      const double halfDiagonal = 0.5 * glm::length(hi - lo);
+      // A sun from above and a point light skimming the box at the height of its centre.
+      Light grazing;
+      grazing.type = LightType::Point;
+      grazing.position = centre + glm::dvec3(1.5 * halfDiagonal, 0.02 * halfDiagonal, 0.3 * halfDiagonal);
+      grazing.intensity = 3 * 4 * halfDiagonal * halfDiagonal;
+      for (const auto& [lightName, light] : {std::pair{"sun", defaultLight()}, std::pair{"grazing point", grazing}}) {
+        Scene scene;
+        scene.densityScale = v.densityScale;
+        scene.lights = {light};
+        scene.output.width = width;
+        scene.output.height = height;
+        PassTimes ignored;
+        Scene fine = scene;
+        fine.method = Method::Dual;
+        fine.quality.lightSteps = fine.quality.viewSteps = 1024;
+        Image reference = renderer.renderScene(gpu, fine, ignored);
+        Scene finer = fine;
+        finer.quality.lightSteps = finer.quality.viewSteps = 2048;
+        const double selfError = relativeRmse(reference, renderer.renderScene(gpu, finer, ignored));
+        std::fprintf(stderr, "%s, %s: reference self-difference %.5f\n", v.name, lightName, selfError);
+        for (const Config& c : configs()) {
+          scene.method = c.method;
+          scene.quality = c.quality;
+          double mapMs = 0;
+          LightMap map;
+          std::vector<const LightMap*> maps;
+          if (c.method == Method::Afm) {
+            mapMs = bench::timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });
+            map = renderer.buildLightMap(gpu, scene, 0, ignored);
+            maps = {&map};
+          }
+          double cameraMs = bench::timePass(runs, "camera", [&](PassTimes& t) { renderer.render(gpu, scene, maps, t); });
+          Image image = renderer.render(gpu, scene, maps, ignored);
+          const Quality& q = c.quality;
+          char row[512];
+          std::snprintf(row, sizeof row, "%s,%s,%s,%s,%d,%d,%d,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.3f,%.6f\n", v.name,
+                        lightName, methodName(c.method), c.parameter.c_str(), c.value, q.mapSize, q.coefficients,
+                        q.lightSteps, q.viewSteps, mapMs, cameraMs, mapMs + cameraMs, relativeRmse(image, reference),
+                        maxAbsDifference(image, reference), psnrOrCap(psnr8bit(image, reference, 0)), selfError);
+          csv << row << std::flush;
+          std::fputs(row, stderr);
+        }
+      }
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "haze-sweep: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,33 @@
+// Timing helpers shared by the benchmarks: medians of per-pass milliseconds.
+#pragma once
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "renderer.h"
+
+namespace haze::bench {
+
+inline double median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  std::size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// Median milliseconds of `pass` over `runs` calls of render(times), after one warm-up call
+// (llvmpipe compiles a program at its first dispatch). 0 when the pass never ran.
+template <typename Render>
+double timePass(int runs, const std::string& pass, Render&& render) {
+  std::vector<double> samples;
+  for (int i = 0; i <= runs; ++i) {
+    PassTimes times;
+    render(times);
+    for (const auto& [name, ms] : times.ms)
+      if (name == pass && i > 0) samples.push_back(ms);
+  }
+  return median(samples);
+}
+
+}  // namespace haze::bench
