@@ -1,11 +1,13 @@
 // haze-sweep: the error-versus-time study. For three real volumes (dense smoke, thin cloud,
 // the sharp-edged Bifrost torus) under a sun and a grazing point light, it varies one
-// quality parameter at a time around `preview` (with a 256-texel map) for afm (coefficients, light steps, view
+// quality parameter at a time around a base point (map 256, 16 coefficients, 128 light
+// and view steps) for afm (coefficients, light steps, view
 // steps, map size) and dual (light steps, view steps), and writes one CSV row per
 // configuration: median milliseconds of the map build and of the camera pass (GPU work
 // finished before each clock stops), and the error against a converged reference (dual at
 // 1024 light and view steps, whose own difference from 2048 steps is in every row).
-//   haze-sweep OUT.csv [--runs N] [--width W --height H]
+//   haze-sweep OUT.csv [--runs N] [--width W --height H] [--presets]
+// --presets measures the draft, preview and final presets instead of the sweep.
 // scripts/plot-error-vs-time draws docs/error-vs-time.png from the CSV.
 #include <cmath>
 #include <cstdio>
@@ -35,11 +37,22 @@ struct Config {
   Quality quality;
 };
 
+// The three presets, each with both methods: the rows docs/ERROR_VS_TIME.md quotes for them.
+std::vector<Config> presetConfigs() {
+  std::vector<Config> out;
+  int index = 0;
+  for (const char* name : {"draft", "preview", "final"}) {
+    for (Method method : {Method::Afm, Method::Dual}) out.push_back({method, std::string("preset ") + name, index, qualityPreset(name)});
+    ++index;
+  }
+  return out;
+}
+
 std::vector<Config> configs() {
-  // `preview` with a 256-texel map, so the sweep fits in minutes on llvmpipe; the map_size
-  // series covers 128 to 1024.
-  Quality base = qualityPreset("preview");
-  base.mapSize = 256;
+  // The point every series passes through (the study that chose the presets): 256-texel map,
+  // 16 coefficients, 128 light and view steps. A small map keeps the sweep to minutes on
+  // llvmpipe; the map_size series covers 128 to 1024.
+  const Quality base{"sweep", 256, 16, 128, 128};
   std::vector<Config> out;
   auto vary = [&](Method method, const std::string& parameter, std::vector<int> values) {
     for (int v : values) {
@@ -71,12 +84,13 @@ int main(int argc, char** argv) {
   }
   const std::string csvPath = argv[1];
   int runs = 3, width = 320, height = 180;
-  for (int i = 2; i + 1 < argc; i += 2) {
+  bool presets = false;
+  for (int i = 2; i < argc; ++i) {
     std::string arg = argv[i];
-    if (arg == "--runs") runs = std::stoi(argv[i + 1]);
-    else if (arg == "--width") width = std::stoi(argv[i + 1]);
-    else if (arg == "--height") height = std::stoi(argv[i + 1]);
-    else { std::cerr << "haze-sweep: unknown option " << arg << "\n"; return 2; }
+    int* value = arg == "--runs" ? &runs : arg == "--width" ? &width : arg == "--height" ? &height : nullptr;
+    if (arg == "--presets") presets = true;
+    else if (value && i + 1 < argc) *value = std::stoi(argv[++i]);
+    else { std::cerr << "haze-sweep: bad option " << arg << "\n"; return 2; }
   }
   const std::vector<VolumeCase> volumes = {
       {"dense smoke", "ImageEngine_cortex_smoke.vdb", 1.0},
@@ -121,7 +135,7 @@ int main(int argc, char** argv) {
         finer.quality.lightSteps = finer.quality.viewSteps = 2048;
         const double selfError = relativeRmse(reference, renderer.renderScene(gpu, finer, ignored));
         std::fprintf(stderr, "%s, %s: reference self-difference %.5f\n", v.name, lightName, selfError);
-        for (const Config& c : configs()) {
+        for (const Config& c : presets ? presetConfigs() : configs()) {
           scene.method = c.method;
           scene.quality = c.quality;
           double mapMs = 0;
