@@ -54,7 +54,7 @@ struct GpuVolume {
 // One light's attenuation map (and shadow map when the scene has solids). It depends on the
 // volume, grid, light geometry, density scale, solids and map parameters only: lightMapKey.
 struct LightMap {
-  Texture coefficients;  // 2D array, RGBA32F: per face (Kin, Kcut, tau) then coefficients/4 layers
+  Texture coefficients;  // 2D array, RGBA32F: per face (Kstart, Kcut, tau, sigma at Kcut), then coefficients/4 layers
   Texture shadow;        // 2D array, R32F, one layer per face; empty without solids
   LightGpu projection;   // radiance left zero: it does not change the map
   int coefficientCount = 0;
