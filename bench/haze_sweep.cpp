@@ -108,11 +108,7 @@ int main(int argc, char** argv) {
     for (const VolumeCase& v : volumes) {
       Volume volume = loadVolume(std::string(HAZE_BENCH_DATA_DIR) + "/" + v.file);
       GpuVolume gpu = renderer.upload(volume);
-      glm::dvec3 lo(INFINITY), hi(-INFINITY);
-      for (const auto& c : volume.worldCorners()) {
-        lo = glm::min(lo, c);
-        hi = glm::max(hi, c);
-      }
+      const auto [lo, hi] = volume.worldBounds();
       const glm::dvec3 centre = 0.5 * (lo + hi);
       const double halfDiagonal = 0.5 * glm::length(hi - lo);
       // A sun from above and a point light skimming the box at the height of its centre.

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -229,6 +230,7 @@ GpuVolume Renderer::upload(const Volume& volume) const {
     gpu.originWorld = glm::dvec3(worldFromVoxel * glm::dvec4(centreVoxel, 1.0));
     gpu.voxelFromLocal = glm::inverse(worldFromVoxel) * glm::translate(glm::dmat4(1.0), gpu.originWorld);
     for (const auto& c : volume.worldCorners()) gpu.cornersLocal.push_back(c - gpu.originWorld);
+    std::tie(gpu.worldMin, gpu.worldMax) = volume.worldBounds();
     gpu.diagonalWorld = glm::length(gpu.cornersLocal[7] - gpu.cornersLocal[0]);
     gpu.minVoxelWorld = std::min({glm::length(glm::dvec3(volume.worldFromIndex[0])),
                                   glm::length(glm::dvec3(volume.worldFromIndex[1])),
@@ -337,14 +339,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
       throw Error(ErrorCode::Internal, "", "render: a light map was built with other coefficients than the scene's");
   Stopwatch cameraClock;
   Camera camera = scene.camera.value_or(Camera{});
-  if (!scene.camera && !volume.empty) {
-    glm::dvec3 lo(INFINITY), hi(-INFINITY);
-    for (const auto& c : volume.cornersLocal) {
-      lo = glm::min(lo, c + volume.originWorld);
-      hi = glm::max(hi, c + volume.originWorld);
-    }
-    camera = frameCamera(lo, hi);
-  }
+  if (!scene.camera && !volume.empty) camera = frameCamera(volume.worldMin, volume.worldMax);
 
   std::vector<LightGpu> lightData;
   for (std::size_t i = 0; i < scene.lights.size(); ++i) {

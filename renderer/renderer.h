@@ -46,6 +46,7 @@ struct GpuVolume {
   glm::dvec3 originWorld{0};
   glm::dmat4 voxelFromLocal{1};
   std::vector<glm::dvec3> cornersLocal;  // the medium box's 8 corners
+  glm::dvec3 worldMin{0}, worldMax{0};    // the axis-aligned world box around them
   double diagonalWorld = 1;
   double minVoxelWorld = 1;  // shortest voxel edge in world units
   std::uint64_t bytes = 0;

@@ -75,6 +75,15 @@ std::vector<glm::dvec3> Volume::worldCorners() const {
   return corners;
 }
 
+std::pair<glm::dvec3, glm::dvec3> Volume::worldBounds() const {
+  glm::dvec3 lo(INFINITY), hi(-INFINITY);
+  for (const auto& c : worldCorners()) {
+    lo = glm::min(lo, c);
+    hi = glm::max(hi, c);
+  }
+  return {lo, hi};
+}
+
 Volume loadVolume(const std::filesystem::path& file, const std::string& gridName, std::uint64_t maxBytes) {
   initializeOpenVdb();
   {

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -38,6 +39,8 @@ struct Volume {
   bool empty() const { return maxDensity <= 0; }
   // The world-space corners of the padded block's voxel-centre box [indexMin, indexMin+dims-1].
   std::vector<glm::dvec3> worldCorners() const;
+  // The axis-aligned world box around worldCorners() (min, max).
+  std::pair<glm::dvec3, glm::dvec3> worldBounds() const;
 };
 
 // gridName empty: "density", else the first scalar float grid that is not a level set.

@@ -67,11 +67,7 @@ nlohmann::json describeVolume(const fs::path& file) {
     grids.push_back({{"name", g.name}, {"type", g.type}, {"class", g.gridClass}, {"active_voxels", g.activeVoxels}});
   nlohmann::json bounds = nullptr;
   if (!volume.empty()) {
-    glm::dvec3 lo(INFINITY), hi(-INFINITY);
-    for (const auto& c : volume.worldCorners()) {
-      lo = glm::min(lo, c);
-      hi = glm::max(hi, c);
-    }
+    auto [lo, hi] = volume.worldBounds();
     bounds = {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
   }
   return {{"grid", volume.gridName},

@@ -29,6 +29,12 @@ uniform ivec3 blockCount;
 
 const float TAU_MAX = 80.0;  // optical depths are clamped here: e^-80 is 0 for any output
 
+// Exact visibility of a light through the solids along a ray from x (offset off surfaces).
+float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
+  vec3 n, a;
+  return solidHit(x + normal * sceneEpsilon * 10.0, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
+}
+
 #ifdef METHOD_AFM
 layout(binding = 2) uniform sampler2DArray lightMaps[MAX_LIGHTS];
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAX_LIGHTS];
@@ -88,10 +94,7 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
   float s, texelWorld;
   bool inMap = mapCoord(L, x, uvFace, s, texelWorld);
   if (inMap && dot(normal, normal) > 0.0) inMap = mapCoord(L, x + normal * 1.5 * texelWorld, uvFace, s, texelWorld);
-  if (!inMap) {
-    vec3 n, a;
-    return solidHit(x + normal * sceneEpsilon * 10.0, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
-  }
+  if (!inMap) return castShadowRay(x, normal, toLight, distance);
   vec2 size = vec2(textureSize(shadowMaps[i], 0).xy);
   float depth = texelFetch(shadowMaps[i], ivec3(min(uvFace.xy * size, size - 1.0), uvFace.z), 0).r;
   return s <= depth + 2.0 * texelWorld ? 1.0 : 0.0;
@@ -120,9 +123,7 @@ float lightOpticalDepth(int i, vec3 x) {
 }
 
 float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
-  if (solidCount == 0) return 1.0;
-  vec3 n, a;
-  return solidHit(x + normal * sceneEpsilon * 10.0, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
+  return solidCount == 0 ? 1.0 : castShadowRay(x, normal, toLight, distance);
 }
 #endif
 

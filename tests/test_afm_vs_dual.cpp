@@ -33,11 +33,7 @@ TEST_P(AfmAgainstDual, RelativeRmseWithinTolerance) {
     light.intensity = 3;
   } else {
     // A point light off the box's corner, at twice the box's half diagonal from its centre.
-    glm::dvec3 lo(INFINITY), hi(-INFINITY);
-    for (const auto& corner : volume.worldCorners()) {
-      lo = glm::min(lo, corner);
-      hi = glm::max(hi, corner);
-    }
+    auto [lo, hi] = volume.worldBounds();
     light.type = LightType::Point;
     light.position = 0.5 * (lo + hi) + glm::dvec3(0.7, 0.9, 0.5) * glm::length(hi - lo);
     light.intensity = 3 * glm::dot(hi - lo, hi - lo);
