@@ -1,6 +1,5 @@
 // haze-render: renders one scene file locally to PNG or EXR, no server.
 // Exit codes: 0 rendered; 1 no GPU/GL or an internal failure; 2 bad usage, scene or volume.
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -20,10 +19,6 @@ constexpr const char* kUsage =
     "  The output format follows the extension of OUT. --stats prints one JSON object\n"
     "  (method, passes with milliseconds, map parameters, image size) to standard output;\n"
     "  --compare-dual adds the image's error against method dual at the same quality.\n";
-
-double msSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
 
 }  // namespace
 
@@ -56,24 +51,22 @@ int main(int argc, char** argv) {
     std::filesystem::path volumePath = scene.volume;
     if (volumePath.is_relative()) volumePath = scenePath.parent_path() / volumePath;
 
-    auto start = std::chrono::steady_clock::now();
+    haze::Stopwatch loadClock;
     haze::Volume volume = haze::loadVolume(volumePath, scene.grid);
-    double loadMs = msSince(start);
+    double loadMs = loadClock.ms();
     for (const auto& warning : volume.warnings) std::cerr << "haze-render: warning: " << warning << "\n";
 
     haze::EglContext context;
     haze::Renderer renderer;
     haze::PassTimes times;
     times.add("load", loadMs);
-    start = std::chrono::steady_clock::now();
+    haze::Stopwatch uploadClock;
     haze::GpuVolume gpuVolume = renderer.upload(volume);
-    times.add("upload", msSince(start));
+    times.add("upload", uploadClock.ms());
     haze::Image image = renderer.renderScene(gpuVolume, scene, times);
-    start = std::chrono::steady_clock::now();
-    haze::writeFile(outPath, scene.output.format == "png"
-                                 ? haze::encodePng(image, scene.output.exposure, scene.output.transparent)
-                                 : haze::encodeExr(image, scene.output.half));
-    times.add("encode", msSince(start));
+    haze::Stopwatch encodeClock;
+    haze::writeFile(outPath, haze::encodeImage(image, scene.output));
+    times.add("encode", encodeClock.ms());
 
     if (stats) {
       nlohmann::ordered_json passes;

@@ -2,7 +2,6 @@
 #include "renderer.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <tuple>
@@ -21,16 +20,6 @@ constexpr int kBlock = 8;                       // empty-space block edge, in vo
 
 struct SolidGpu {
   glm::vec4 a, b, albedo;
-};
-
-class Stopwatch {
- public:
-  double ms() const {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 GLint location(GLuint program, const char* name) { return glGetUniformLocation(program, name); }
@@ -155,6 +144,10 @@ void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer) {
 GLuint groups(int n, int size) { return GLuint((n + size - 1) / size); }
 
 }  // namespace
+
+std::vector<unsigned char> encodeImage(const Image& image, const Output& output) {
+  return output.format == "png" ? encodePng(image, output.exposure, output.transparent) : encodeExr(image, output.half);
+}
 
 double PassTimes::total() const {
   double sum = 0;

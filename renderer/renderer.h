@@ -2,6 +2,7 @@
 // dual-ray-marching reference. Needs a current EglContext; knows nothing of HTTP.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -23,6 +24,20 @@ struct PassTimes {
   void add(const std::string& pass, double milliseconds) { ms.emplace_back(pass, milliseconds); }
   double total() const;
 };
+
+// Milliseconds since construction (steady clock).
+class Stopwatch {
+ public:
+  double ms() const {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+// The image file `output` asks for: PNG (sRGB, exposure, straight alpha when transparent) or EXR.
+std::vector<unsigned char> encodeImage(const Image& image, const Output& output);
 
 // std430 mirror of LightData in shaders/common.glsl.
 struct LightGpu {

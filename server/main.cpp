@@ -109,9 +109,9 @@ int main(int argc, char** argv) {
   server.set_payload_max_length(config.maxUploadBytes);
   server.set_read_timeout(config.timeoutSeconds, 0);
   server.set_write_timeout(config.timeoutSeconds, 0);
-  thread_local std::chrono::steady_clock::time_point requestStart;
+  thread_local haze::Stopwatch requestClock;
   server.set_pre_routing_handler([&](const httplib::Request& req, httplib::Response& res) {
-    requestStart = std::chrono::steady_clock::now();
+    requestClock = haze::Stopwatch();
     if (config.token.empty() || req.path == "/healthz") return httplib::Server::HandlerResponse::Unhandled;
     const std::string header = req.get_header_value("Authorization");
     const std::string prefix = "Bearer ";
@@ -122,7 +122,7 @@ int main(int argc, char** argv) {
     return httplib::Server::HandlerResponse::Handled;
   });
   server.set_logger([&](const httplib::Request& req, const httplib::Response& res) {
-    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - requestStart).count();
+    double ms = requestClock.ms();
     metrics.request(routeOf(req), res.status);
     std::string cache = res.get_header_value("X-Haze-AFM-Cache");
     std::string volume = res.get_header_value("X-Haze-Volume");
@@ -193,7 +193,7 @@ int main(int argc, char** argv) {
 
   // Renders `body`; `pathId` is the id from /v1/volumes/{id}/render, empty for /v1/render.
   auto renderRoute = [&](const std::string& body, const std::string& pathId, httplib::Response& res) {
-    auto start = std::chrono::steady_clock::now();
+    haze::Stopwatch renderClock;
     if (body.size() > config.maxJsonBytes)
       return sendError(res, 413, "payload_too_large",
                        "render requests are at most " + std::to_string(config.maxJsonBytes) + " bytes");
@@ -224,11 +224,9 @@ int main(int argc, char** argv) {
     res.set_header("X-Haze-AFM-Cache", result.afmCacheHit ? "hit" : "miss");
     res.set_header("X-Haze-Volume", parsed.volume);
     const haze::Output& out = parsed.output;
-    std::vector<unsigned char> bytes = out.format == "png" ? haze::encodePng(result.image, out.exposure, out.transparent)
-                                                           : haze::encodeExr(result.image, out.half);
+    std::vector<unsigned char> bytes = haze::encodeImage(result.image, out);
     res.set_content(std::string(bytes.begin(), bytes.end()), out.format == "png" ? "image/png" : "image/x-exr");
-    metrics.render(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(),
-                   result.times);
+    metrics.render(renderClock.ms(), result.times);
   };
   server.Post("/v1/render", [&](const httplib::Request& req, httplib::Response& res) { renderRoute(req.body, "", res); });
   server.Post(R"(/v1/volumes/([^/]+)/render)", [&](const httplib::Request& req, httplib::Response& res) {

@@ -1,7 +1,6 @@
 // The render thread and its caches; see render_service.h.
 #include "render_service.h"
 
-#include <chrono>
 #include <iostream>
 
 #include "error.h"
@@ -82,12 +81,12 @@ const GpuVolume& RenderService::residentVolume(const Scene& scene, PassTimes& ti
       volumes_.splice(volumes_.begin(), volumes_, it);
       return volumes_.front().volume;
     }
-  auto start = std::chrono::steady_clock::now();
+  Stopwatch loadClock;
   Volume volume = loadVolume(store_.path(scene.volume), scene.grid);
-  times.add("load", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-  start = std::chrono::steady_clock::now();
+  times.add("load", loadClock.ms());
+  Stopwatch uploadClock;
   volumes_.push_front({key, renderer_->upload(volume)});
-  times.add("upload", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  times.add("upload", uploadClock.ms());
   std::lock_guard lock(mutex_);
   stats_.volumeLoads++;
   stats_.volumeBytes += volumes_.front().volume.bytes;
