@@ -43,15 +43,8 @@ int main(int argc, char** argv) {
     scene.output.width = width;
     scene.output.height = height;
 
-    // The converged reference: dual with fine light and view steps.
-    Scene fine = scene;
-    fine.method = Method::Dual;
-    fine.quality.lightSteps = fine.quality.viewSteps = 1024;
     PassTimes ignored;
-    Image reference = renderer.renderScene(gpu, fine, ignored);
-    Scene finer = fine;
-    finer.quality.lightSteps = finer.quality.viewSteps = 2048;
-    double referenceError = relativeRmse(reference, renderer.renderScene(gpu, finer, ignored));
+    const auto [reference, referenceError] = bench::convergedReference(renderer, gpu, scene);
 
     std::printf("volume: %s (%dx%dx%d voxels), %dx%d pixels, median of %d runs\n", file.c_str(), volume.dims.x,
                 volume.dims.y, volume.dims.z, width, height, runs);

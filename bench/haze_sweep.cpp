@@ -123,13 +123,7 @@ int main(int argc, char** argv) {
         scene.output.width = width;
         scene.output.height = height;
         PassTimes ignored;
-        Scene fine = scene;
-        fine.method = Method::Dual;
-        fine.quality.lightSteps = fine.quality.viewSteps = 1024;
-        Image reference = renderer.renderScene(gpu, fine, ignored);
-        Scene finer = fine;
-        finer.quality.lightSteps = finer.quality.viewSteps = 2048;
-        const double selfError = relativeRmse(reference, renderer.renderScene(gpu, finer, ignored));
+        const auto [reference, selfError] = bench::convergedReference(renderer, gpu, scene);
         std::fprintf(stderr, "%s, %s: reference self-difference %.5f\n", v.name, lightName, selfError);
         for (const Config& c : presets ? presetConfigs() : configs()) {
           scene.method = c.method;

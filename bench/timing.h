@@ -30,4 +30,21 @@ double timePass(int runs, const std::string& pass, Render&& render) {
   return median(samples);
 }
 
+struct Reference {
+  Image image;
+  double selfError;  // relative RMSE against the same render at twice the steps
+};
+
+// The converged reference of `scene`: dual at 1024 light and view steps, with its own
+// difference from 2048 steps as the evidence that it has converged.
+inline Reference convergedReference(const Renderer& renderer, const GpuVolume& volume, Scene scene) {
+  PassTimes ignored;
+  scene.method = Method::Dual;
+  scene.quality.lightSteps = scene.quality.viewSteps = 1024;
+  Image image = renderer.renderScene(volume, scene, ignored);
+  scene.quality.lightSteps = scene.quality.viewSteps = 2048;
+  double selfError = relativeRmse(image, renderer.renderScene(volume, scene, ignored));
+  return {std::move(image), selfError};
+}
+
 }  // namespace haze::bench
