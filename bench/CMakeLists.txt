@@ -6,3 +6,7 @@ target_compile_definitions(haze-bench PRIVATE
 add_executable(haze-sweep haze_sweep.cpp)
 target_link_libraries(haze-sweep PRIVATE haze_renderer haze_options)
 target_compile_definitions(haze-sweep PRIVATE HAZE_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
+
+add_executable(haze-stability haze_stability.cpp)
+target_link_libraries(haze-stability PRIVATE haze_renderer haze_options)
+target_compile_definitions(haze-stability PRIVATE HAZE_BENCH_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")

@@ -17,7 +17,8 @@ namespace {
 constexpr const char* kUsage =
     "usage: haze-render SCENE.json -o OUT.png|OUT.exr [--stats [--compare-dual]]\n"
     "  The output format follows the extension of OUT. --stats prints one JSON object\n"
-    "  (method, passes with milliseconds, map parameters, image size) to standard output;\n"
+    "  (method, passes with milliseconds, map parameters, what the march did, image size)\n"
+    "  to standard output;\n"
     "  --compare-dual adds the image's error against method dual at the same quality.\n";
 
 }  // namespace
@@ -78,6 +79,9 @@ int main(int argc, char** argv) {
           {"total_ms", std::round(times.total() * 1000) / 1000},
           {"quality", {{"preset", q.preset}, {"map_size", q.mapSize}, {"coefficients", q.coefficients},
                        {"light_steps", q.lightSteps}, {"view_steps", q.viewSteps}}},
+          {"march", {{"rays", times.march.rays}, {"missed_box", times.march.missedBox},
+                     {"samples", times.march.samples}, {"empty_skips", times.march.emptySkips},
+                     {"early_stops", times.march.earlyStops}, {"surfaces", times.march.surfaces}}},
           {"image", {{"width", image.width}, {"height", image.height}, {"format", scene.output.format}}},
           {"volume", {{"grid", volume.gridName},
                       {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},

@@ -176,6 +176,46 @@ std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int in
   return key;
 }
 
+MapReport analyseLightMap(const LightMap& map) {
+  const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
+  const int perFace = 2 + map.coefficientCount / 4;
+  const std::size_t layerFloats = std::size_t(size) * size * 4;
+  std::vector<float> data(layerFloats * faces * perFace);
+  glGetTextureImage(map.coefficients.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(data.size() * sizeof(float)), data.data());
+  checkGl("light map read-back");
+
+  constexpr int kPoints = 65;
+  constexpr double kSlack = 1e-3;  // range violations count from 1e-3 in transmittance
+  const bool transmittanceBasis = map.basis == MapBasis::Transmittance;
+  MapReport report;
+  double riseSum = 0;
+  std::vector<double> c(map.coefficientCount);
+  for (int face = 0; face < faces; ++face)
+    for (std::size_t texel = 0; texel < std::size_t(size) * size; ++texel) {
+      const float* range = &data[std::size_t(face * perFace) * layerFloats + texel * 4];
+      if (!(range[1] > range[0])) continue;
+      for (int k = 0; k < map.coefficientCount; ++k)
+        c[k] = data[std::size_t(face * perFace + 2 + k / 4) * layerFloats + texel * 4 + k % 4];
+      const double tauCut = range[2], lowestT = std::exp(-tauCut);
+      double lowest = 1, rise = 0;
+      for (int p = 0; p < kPoints; ++p) {
+        double x = double(p) / (kPoints - 1), v = -0.5 * c[0];
+        for (int k = 0; k < map.coefficientCount; ++k) v += c[k] * std::cos(k * M_PI * x);
+        double raw = transmittanceBasis ? v : std::exp(-v);
+        if (raw > 1 + kSlack || raw < lowestT - kSlack) ++report.rangeViolations;
+        double t = transmittanceBasis ? std::clamp(v, lowestT, 1.0) : std::exp(-std::clamp(v, 0.0, tauCut));
+        rise = std::max(rise, t - lowest);
+        lowest = std::min(lowest, t);
+      }
+      ++report.rays;
+      report.samples += kPoints;
+      report.maxRise = std::max(report.maxRise, rise);
+      riseSum += rise;
+    }
+  report.meanRise = report.rays > 0 ? riseSum / double(report.rays) : 0.0;
+  return report;
+}
+
 Renderer::Renderer() {
   GLint units = 0;
   glGetIntegerv(GL_MAX_COMPUTE_TEXTURE_IMAGE_UNITS, &units);
@@ -275,10 +315,11 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
   map.projection = lightBasics(light, volume);
   fitProjection(map.projection, light, volume, scene);
   map.projection.radiance = glm::vec4(0, 0, 0, map.projection.radiance.w);
+  map.projection.map.z = tuning.map.basis == MapBasis::Transmittance ? 1.0f : 0.0f;
 
   const int size = scene.quality.mapSize;
   const int faces = int(map.projection.params.y);
-  const int layers = faces * (1 + scene.quality.coefficients / 4);
+  const int layers = faces * (2 + scene.quality.coefficients / 4);
   Buffer lights;
   bindLights({map.projection}, lights);
   Buffer solids = solidsBuffer(scene, volume);
@@ -288,11 +329,17 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
   map.coefficients = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(map.coefficients.name(), 1, GL_RGBA32F, size, size, layers);
   map.coefficientCount = scene.quality.coefficients;
+  map.basis = tuning.map.basis;
   GLuint program = lightProgram(scene.quality.coefficients).name();
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
   set(program, "lightSteps", scene.quality.lightSteps);
+  set(program, "transmittanceBasis", map.basis == MapBasis::Transmittance ? 1 : 0);
+  set(program, "cutAtTau", tuning.map.cut ? 1 : 0);
+  set(program, "warp", tuning.map.warp ? 1 : 0);
+  set(program, "windowMode", int(tuning.map.window));
+  set(program, "monotoneTolerance", float(tuning.map.riseTolerance));
   glBindImageTexture(0, map.coefficients.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
   glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
@@ -378,6 +425,11 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
   set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
   set(program, "blockCount", volume.blocks);
+  set(program, "skipEmpty", tuning.skipEmpty ? 1 : 0);
+  set(program, "earlyStop", tuning.earlyStop ? 1 : 0);
+  std::uint32_t zeroCounts[10] = {};  // camera.comp's Counts: five 64-bit counts as (low, high)
+  Buffer counts = createBuffer(sizeof zeroCounts, zeroCounts);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, counts.name());
   glBindImageTexture(0, target.name(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
   std::vector<Texture> marchState;
   for (GLuint unit = 1; unit <= 4; ++unit) {
@@ -408,7 +460,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
       }
     glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
   }
-  glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT);
+  glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
   glFinish();
   times.add("camera", cameraClock.ms());
 
@@ -418,6 +470,10 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   image.height = height;
   image.rgba.resize(std::size_t(width) * height * 4);
   glGetTextureImage(target.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(image.rgba.size() * sizeof(float)), image.rgba.data());
+  std::uint32_t c[10];
+  glGetNamedBufferSubData(counts.name(), 0, sizeof c, c);
+  auto count = [&c](int i) { return std::uint64_t(c[i]) | std::uint64_t(c[i + 1]) << 32; };
+  times.march = {std::uint64_t(width) * height, count(0), count(2), count(4), count(6), count(8)};
   checkGl("camera pass");
   times.add("readback", readClock.ms());
   return image;

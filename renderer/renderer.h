@@ -18,9 +18,21 @@
 
 namespace haze {
 
-// Milliseconds per pass that ran, in order; passes a scene did not need are absent.
+// What the camera pass's march did, summed over the image's view rays.
+struct MarchCounts {
+  std::uint64_t rays = 0;        // view rays (pixels)
+  std::uint64_t missedBox = 0;   // rays that never entered the medium box: no march
+  std::uint64_t samples = 0;     // medium samples taken (light lookups or light marches)
+  std::uint64_t emptySkips = 0;  // jumps over empty blocks of the max-density grid
+  std::uint64_t earlyStops = 0;  // rays stopped once their view transmittance fell below 1e-4
+  std::uint64_t surfaces = 0;    // rays that shaded a solid behind the medium
+};
+
+// Milliseconds per pass that ran, in order (passes a scene did not need are absent), and what
+// the camera march did.
 struct PassTimes {
   std::vector<std::pair<std::string, double>> ms;
+  MarchCounts march;
   void add(const std::string& pass, double milliseconds) { ms.emplace_back(pass, milliseconds); }
   double total() const;
 };
@@ -51,6 +63,30 @@ struct LightGpu {
   glm::vec4 map;
 };
 
+// How the AFM represents each light ray's attenuation (docs/STABILITY.md compares them).
+enum class MapBasis { OpticalDepth, Transmittance };  // the function the cosines fit
+enum class MapWindow {
+  None,      // the plain truncated series
+  Lanczos,   // sigma factors sinc(k / K) on every texel
+  Adaptive,  // per texel, the weakest Gaussian window exp(-b (k/K)^2) whose reconstruction
+             // does not let transmittance rise along the ray by more than riseTolerance
+};
+struct MapVariant {
+  MapBasis basis = MapBasis::OpticalDepth;
+  bool cut = true;  // fit [Kstart, Kcut] (tau_cut = 8, continued linearly) instead of [Kstart, Kout]
+  bool warp = true;  // fit in a coordinate warped at the depths where T falls to 3/4, 1/2, 1/4
+  MapWindow window = MapWindow::Adaptive;
+  double riseTolerance = 0.03;  // Adaptive: the largest rise of T allowed along a light ray
+};
+
+// What the renderer may leave out. Haze renders with the defaults; benchmarks and the
+// stability study switch parts off to measure what they save or cost.
+struct RenderTuning {
+  MapVariant map;
+  bool skipEmpty = true;  // jump over empty blocks of the max-density grid
+  bool earlyStop = true;  // stop a view ray once its transmittance falls below 1e-4
+};
+
 // A volume resident on the GPU, in its local frame (world minus `originWorld`).
 struct GpuVolume {
   Texture density;
@@ -70,19 +106,34 @@ struct GpuVolume {
 // One light's attenuation map (and shadow map when the scene has solids). It depends on the
 // volume, grid, light geometry, density scale, solids and map parameters only: lightMapKey.
 struct LightMap {
-  Texture coefficients;  // 2D array, RGBA32F: per face (Kstart, Kcut, tau, sigma at Kcut), then coefficients/4 layers
+  Texture coefficients;  // 2D array, RGBA32F: per face (Kstart, Kcut, tau, sigma at Kcut), warp knots, coefficients/4 layers
   Texture shadow;        // 2D array, R32F, one layer per face; empty without solids
   LightGpu projection;   // radiance left zero: it does not change the map
   int coefficientCount = 0;
+  MapBasis basis = MapBasis::OpticalDepth;
   std::uint64_t bytes = 0;
 };
 
-// Everything that changes light `index`'s map, as a string, prefixed by `volumeKey`.
+// Everything that changes light `index`'s map, as a string, prefixed by `volumeKey`. The
+// renderer's tuning is left out: a server renders with the defaults only.
 std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int index);
+
+// How well a built map behaves, from its coefficients read back and reconstructed on the CPU
+// along every texel's ray (at 65 points over [Kstart, Kcut]), as the camera pass does.
+struct MapReport {
+  std::uint64_t rays = 0;             // texels whose ray crosses the medium
+  std::uint64_t samples = 0;          // reconstructed points
+  std::uint64_t rangeViolations = 0;  // points where the raw series leaves its range (tau < 0 or
+                                      // above tau(Kcut); T outside [0, 1]) before clamping
+  double maxRise = 0;                 // largest rise of the clamped transmittance along a ray
+  double meanRise = 0;                // per ray, averaged over rays
+};
+MapReport analyseLightMap(const LightMap& map);
 
 class Renderer {
  public:
   Renderer();  // compiles the programs; a context must be current
+  RenderTuning tuning;
   GpuVolume upload(const Volume& volume) const;
   LightMap buildLightMap(const GpuVolume& volume, const Scene& scene, int index, PassTimes& times) const;
   // `maps` holds one map per scene light for Method::Afm and is ignored for Method::Dual.

@@ -39,26 +39,17 @@ float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
 layout(binding = 2) uniform sampler2DArray lightMaps[MAX_LIGHTS];
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAX_LIGHTS];
 
-// Optical depth at depth s reconstructed from one map texel: 0 before Kstart, the cosine
-// series on [Kstart, Kcut], then a straight continuation at the extinction found at Kcut.
-float texelOpticalDepth(int i, ivec3 texel, float s) {
+// Light transmittance at depth s reconstructed from one map texel: 1 before Kstart, the cosine
+// series on [Kstart, Kcut] (in the warped u), then optical depth continuing straight at the extinction found at Kcut.
+float texelTransmittance(int i, ivec3 texel, float s) {
   vec4 range = texelFetch(lightMaps[i], texel, 0);  // Kstart, Kcut, tau(Kcut), sigma(Kcut)
-  if (s <= range.x || !(range.y > range.x)) return 0.0;
+  if (s <= range.x || !(range.y > range.x)) return 1.0;
   float x01 = (s - range.x) / (range.y - range.x);
-  if (x01 >= 1.0) return min(range.z + range.w * (s - range.y), TAU_MAX);
-  // Chebyshev recurrence: cCur = cos(k pi x), starting at k = 0 with cos(-pi x) before it.
-  float c1 = cos(PI * x01), cPrev = c1, cCur = 1.0;
-  float tau = 0.0;
-  for (int j = 0; j < COEFFICIENTS / 4; ++j) {
-    vec4 c = texelFetch(lightMaps[i], texel + ivec3(0, 0, 1 + j), 0);
-    for (int k = 0; k < 4; ++k) {
-      tau += c[k] * cCur * (j + k == 0 ? 0.5 : 1.0);
-      float cNext = 2.0 * c1 * cCur - cPrev;
-      cPrev = cCur;
-      cCur = cNext;
-    }
-  }
-  return clamp(tau, 0.0, range.z);
+  if (x01 >= 1.0) return exp(-min(range.z + range.w * (s - range.y), TAU_MAX));
+  vec3 knots = texelFetch(lightMaps[i], texel + ivec3(0, 0, 1), 0).xyz;
+  vec4 c[COEFFICIENTS / 4];
+  for (int j = 0; j < COEFFICIENTS / 4; ++j) c[j] = texelFetch(lightMaps[i], texel + ivec3(0, 0, 2 + j), 0);
+  return seriesTransmittance(c, warpToU(knots, x01), lights[i].map.z == 1.0, range.z);
 }
 
 // Optical depth from x toward light i, read from its map (0 outside it). The four nearest
@@ -80,7 +71,7 @@ float lightOpticalDepth(int i, vec3 x) {
     float weight = (offset.x == 1 ? w.x : 1.0 - w.x) * (offset.y == 1 ? w.y : 1.0 - w.y);
     if (weight == 0.0) continue;
     ivec3 texel = ivec3(clamp(base + offset, ivec2(0), ivec2(size - 1)), layer);
-    transmittance += weight * exp(-texelOpticalDepth(i, texel, s));
+    transmittance += weight * texelTransmittance(i, texel, s);
   }
   return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
 }
@@ -150,6 +141,16 @@ layout(rgba32f, binding = 3) uniform image2D lightDepthsA;  // tauStart of light
 layout(rgba32f, binding = 4) uniform image2D lightDepthsB;  // tauStart of lights 4-7
 uniform int firstChunk, lastChunk;
 uniform int chunkIterations;
+uniform int skipEmpty, earlyStop;  // RenderTuning: both 1 unless a benchmark measures them
+
+// What the march did (MarchCounts), as 64-bit counts in pairs of uints (low, high): each
+// invocation adds its own counts once per chunk.
+layout(std430, binding = 2) buffer Counts { uint counts[10]; };
+const int MISSED_BOX = 0, SAMPLES = 2, EMPTY_SKIPS = 4, EARLY_STOPS = 6, SURFACES = 8;
+void addCount(int counter, uint n) {
+  uint before = atomicAdd(counts[counter], n);
+  if (before + n < before) atomicAdd(counts[counter + 1], 1u);  // carry
+}
 
 void main() {
   ivec2 pixel = tileOrigin + ivec2(gl_GlobalInvocationID.xy);
@@ -173,6 +174,7 @@ void main() {
   if (firstChunk == 1) {
     vec3 n, a;
     sEnd = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a)) - t0;
+    if (!(box.y > t0)) addCount(MISSED_BOX, 1u);
   } else {
     vec4 range = imageLoad(marchRange, pixel);
     if (range.w == 1.0) return;
@@ -191,15 +193,18 @@ void main() {
   vec3 ov = (voxelFromLocal * vec4(entry, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * dir;
   const float sDone = sEnd - 1e-3 * viewStepWorld;
-  for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > 1e-4; ++iteration) {
+  const float opaque = earlyStop == 1 ? 1e-4 : 0.0;
+  uint sampleCount = 0u, skipCount = 0u;
+  for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > opaque; ++iteration) {
     float dt = min(viewStepWorld, sEnd - s);
     vec3 mid = ov + (s + 0.5 * dt) * dv;
     // A step whose midpoint lies in an empty block would sample nothing: jump to the block's
     // exit instead. The exit lies beyond the midpoint, so every iteration advances >= dt / 2.
     ivec3 block = clamp(ivec3(floor(mid / float(BLOCK))), ivec3(0), blockCount - 1);
-    if (texelFetch(blockMaxTex, block, 0).r == 0.0) {
+    if (skipEmpty == 1 && texelFetch(blockMaxTex, block, 0).r == 0.0) {
       s = max(blockExit(ov, dv, mid), s + 0.5 * dt);
       haveStart = false;
+      ++skipCount;
       continue;
     }
     float sigma = sigmaAtVoxel(mid);
@@ -208,6 +213,7 @@ void main() {
       haveStart = false;
       continue;
     }
+    ++sampleCount;
     if (!haveStart)
       for (int i = 0; i < lightCount; ++i) tauStart[i] = lightOpticalDepth(i, entry + s * dir);
     vec3 x = entry + (s + 0.5 * dt) * dir;
@@ -230,7 +236,10 @@ void main() {
     s += dt;
   }
 
-  bool finished = !(s < sDone && viewT > 1e-4) || lastChunk == 1;
+  if (sampleCount > 0u) addCount(SAMPLES, sampleCount);
+  if (skipCount > 0u) addCount(EMPTY_SKIPS, skipCount);
+  bool finished = !(s < sDone && viewT > opaque) || lastChunk == 1;
+  if (s < sDone && !(viewT > opaque)) addCount(EARLY_STOPS, 1u);
   if (!finished) {
     imageStore(marchState, pixel, vec4(radiance, viewT));
     imageStore(marchRange, pixel, vec4(s, sEnd, haveStart ? 1.0 : 0.0, 0.0));
@@ -246,6 +255,7 @@ void main() {
   vec3 behind = transparent == 1 ? vec3(0.0) : background;
   float alpha = transparent == 1 ? 1.0 - viewT : 1.0;
   if (tSolid < 1e30) {
+    addCount(SURFACES, 1u);
     vec3 x = origin + tSolid * dir;
     vec3 n = dot(solidNormal, dir) > 0.0 ? -solidNormal : solidNormal;
     vec3 shaded = vec3(0.0);

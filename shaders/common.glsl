@@ -23,7 +23,7 @@ struct LightData {
   mat4 lightFromLocal;  // light frame: +z along the light's travel (ortho) or the frustum axis
   mat4 localFromLight;
   vec4 ortho;           // xy: min corner of the ortho window; zw: its size
-  vec4 map;             // x: ortho near depth; y: map size; zw: unused
+  vec4 map;             // x: ortho near depth; y: map size; z: 1 if the series is transmittance; w: unused
 };
 layout(std430, binding = 0) readonly buffer Lights { LightData lights[]; };
 
@@ -181,6 +181,47 @@ bool mapCoord(LightData L, vec3 x, out vec3 uvFace, out float s, out float texel
 }
 
 #ifdef COEFFICIENTS
-// Per face of a light map: (Kstart, Kcut, tau(Kcut), sigma(Kcut)), then four coefficients a layer.
-const int LAYERS_PER_FACE = 1 + COEFFICIENTS / 4;
+// Per face of a light map: (Kstart, Kcut, tau(Kcut), sigma(Kcut)), the three warp knots, then
+// four coefficients a layer.
+const int LAYERS_PER_FACE = 2 + COEFFICIENTS / 4;
+
+// The series is fitted over u in [0, 1], a piecewise-linear warp of x in [0, 1] (the position
+// in [Kstart, Kcut]) with u(knot j) = (j + 1) / 4: the knots are where the light's
+// transmittance falls to 3/4, 1/2 and 1/4, so steep parts of tau get as many samples and
+// cosines as soft ones. Knots (0.25, 0.5, 0.75) are no warp.
+int warpSegment(vec3 knots, float x) {
+  return int(x >= knots.x) + int(x >= knots.y) + int(x >= knots.z);
+}
+float warpToU(vec3 knots, float x) {
+  int j = warpSegment(knots, x);
+  float a = j == 0 ? 0.0 : knots[j - 1], b = j == 3 ? 1.0 : knots[j];
+  return (float(j) + clamp((x - a) / max(b - a, 1e-30), 0.0, 1.0)) * 0.25;
+}
+float warpToX(vec3 knots, float u) {
+  int j = min(int(u * 4.0), 3);
+  float a = j == 0 ? 0.0 : knots[j - 1], b = j == 3 ? 1.0 : knots[j];
+  return a + (u * 4.0 - float(j)) * (b - a);
+}
+
+// The cosine series c0 / 2 + sum_k c_k cos(k pi x) at x in [0, 1], by the Chebyshev
+// recurrence: cCur = cos(k pi x), starting at k = 0 with cos(-pi x) before it.
+float cosineSeries(vec4 c[COEFFICIENTS / 4], float x) {
+  float c1 = cos(PI * x), cPrev = c1, cCur = 1.0;
+  float sum = -0.5 * c[0].x;
+  for (int j = 0; j < COEFFICIENTS / 4; ++j)
+    for (int k = 0; k < 4; ++k) {
+      sum += c[j][k] * cCur;
+      float cNext = 2.0 * c1 * cCur - cPrev;
+      cPrev = cCur;
+      cCur = cNext;
+    }
+  return sum;
+}
+
+// The light transmittance a texel's series stands for at x, clamped to its range: the series
+// is optical depth (clamped to [0, tauCut]) or, with transmittanceBasis, transmittance itself.
+float seriesTransmittance(vec4 c[COEFFICIENTS / 4], float x, bool transmittanceBasis, float tauCut) {
+  float v = cosineSeries(c, x);
+  return transmittanceBasis ? clamp(v, exp(-tauCut), 1.0) : exp(-clamp(v, 0.0, tauCut));
+}
 #endif
