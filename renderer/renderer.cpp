@@ -199,8 +199,14 @@ MapReport analyseLightMap(const LightMap& map) {
       const double tauCut = range[2], lowestT = std::exp(-tauCut);
       double lowest = 1, rise = 0;
       for (int p = 0; p < kPoints; ++p) {
-        double x = double(p) / (kPoints - 1), v = -0.5 * c[0];
-        for (int k = 0; k < map.coefficientCount; ++k) v += c[k] * std::cos(k * M_PI * x);
+        // The series at x by the Chebyshev recurrence, as shaders/common.glsl evaluates it.
+        double c1 = std::cos(M_PI * double(p) / (kPoints - 1)), cPrev = c1, cCur = 1, v = -0.5 * c[0];
+        for (int k = 0; k < map.coefficientCount; ++k) {
+          v += c[k] * cCur;
+          double cNext = 2 * c1 * cCur - cPrev;
+          cPrev = cCur;
+          cCur = cNext;
+        }
         double raw = transmittanceBasis ? v : std::exp(-v);
         if (raw > 1 + kSlack || raw < lowestT - kSlack) ++report.rangeViolations;
         double t = transmittanceBasis ? std::clamp(v, lowestT, 1.0) : std::exp(-std::clamp(v, 0.0, tauCut));

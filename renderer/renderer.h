@@ -22,7 +22,7 @@ namespace haze {
 struct MarchCounts {
   std::uint64_t rays = 0;        // view rays (pixels)
   std::uint64_t missedBox = 0;   // rays that never entered the medium box: no march
-  std::uint64_t samples = 0;     // medium samples taken (light lookups or light marches)
+  std::uint64_t samples = 0;     // view steps that sampled the medium (not jumped over)
   std::uint64_t emptySkips = 0;  // jumps over empty blocks of the max-density grid
   std::uint64_t earlyStops = 0;  // rays stopped once their view transmittance fell below 1e-4
   std::uint64_t surfaces = 0;    // rays that shaded a solid behind the medium

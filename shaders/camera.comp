@@ -207,13 +207,13 @@ void main() {
       ++skipCount;
       continue;
     }
+    ++sampleCount;
     float sigma = sigmaAtVoxel(mid);
     if (sigma <= 0.0) {
       s += dt;
       haveStart = false;
       continue;
     }
-    ++sampleCount;
     if (!haveStart)
       for (int i = 0; i < lightCount; ++i) tauStart[i] = lightOpticalDepth(i, entry + s * dir);
     vec3 x = entry + (s + 0.5 * dt) * dir;

@@ -289,5 +289,56 @@ TEST(Stability, CameraOnTheBoundaryThinSlabAndRodEndOn) {
   checkBoth(writeVdb("rod.vdb", {rod}), endOn, "rod-end-on");
 }
 
+// The light transmittance the maps reconstruct stays in [0, 1] (clamped) and does not rise
+// along a light ray by more than 0.05 (docs/STABILITY.md: the adaptive window aims at 0.03 at
+// its check points), on the stiff cases and every preset; the plain series of the same rays
+// rises far more, so the check tells the two apart.
+TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
+  GridSpec step;
+  step.max = glm::ivec3(39);
+  step.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 40));
+  step.value = [](glm::ivec3 i) { return i.x < 4 ? 500.0f : 0.5f; };
+  struct Stiff {
+    std::string name;
+    std::filesystem::path file;
+    Light light;
+    double densityScale;
+  };
+  Light tilted;
+  tilted.direction = glm::normalize(glm::dvec3(1, 0.1, 0.05));
+  Light inside = pointLight(glm::dvec3(0.5 - 0.5 / 16), 0.2);
+  const std::vector<Stiff> cases = {
+      {"density step", writeVdb("rise-step.vdb", {step}), tilted, 1},
+      {"dense smoke", dataDir() / "ImageEngine_cortex_smoke.vdb", defaultLight(), 1},
+      {"torus", dataDir() / "Autodesk_arnold-usd_torus01.vdb", defaultLight(), 1},
+      {"light inside", cube(16, 1.0 / 16), inside, 20},
+  };
+  const Renderer& haze = renderer();  // creates the context the second renderer needs
+  Renderer plain;                     // the series without warp or window, for contrast
+  plain.tuning.map.warp = false;
+  plain.tuning.map.window = MapWindow::None;
+  double plainWorst = 0;
+  for (const Stiff& c : cases) {
+    Volume volume = loadVolume(c.file);
+    GpuVolume gpu = haze.upload(volume);
+    for (const char* preset : {"draft", "preview", "final"}) {
+      if (c.light.type == LightType::Point && std::string(preset) != "draft") continue;  // six faces: slow to read back
+      Scene scene;
+      scene.quality = qualityPreset(preset);
+      scene.lights = {c.light};
+      scene.densityScale = c.densityScale;
+      PassTimes times;
+      MapReport report = analyseLightMap(haze.buildLightMap(gpu, scene, 0, times));
+      MapReport before = analyseLightMap(plain.buildLightMap(gpu, scene, 0, times));
+      std::cout << c.name << ", " << preset << ": largest rise " << report.maxRise << " (plain series "
+                << before.maxRise << "), mean " << report.meanRise << " over " << report.rays << " rays\n";
+      EXPECT_GT(report.rays, 0u) << c.name;
+      EXPECT_LE(report.maxRise, 0.05) << c.name << ", " << preset;
+      plainWorst = std::max(plainWorst, before.maxRise);
+    }
+  }
+  EXPECT_GT(plainWorst, 0.1) << "the plain series should ring on these cases";
+}
+
 }  // namespace
 }  // namespace haze::test

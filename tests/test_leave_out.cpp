@@ -1,0 +1,153 @@
+// What a scene does not need does not run, checked from the pass list and the march counts,
+// and leaving it out does not change the image.
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "support.h"
+
+namespace haze::test {
+namespace {
+
+struct Rendered {
+  Image image;
+  PassTimes times;
+};
+
+Rendered render(const Renderer& r, const GpuVolume& gpu, Scene scene) {
+  Rendered out;
+  out.image = r.renderScene(gpu, scene, out.times);
+  return out;
+}
+
+bool ran(const PassTimes& times, const std::string& prefix) {
+  for (const auto& [name, ms] : times.ms)
+    if (name.rfind(prefix, 0) == 0) return true;
+  return false;
+}
+
+Scene small() {
+  Scene scene;
+  scene.quality = qualityPreset("draft");
+  scene.output.width = 64;
+  scene.output.height = 36;
+  return scene;
+}
+
+// Two dense blobs in opposite corners of a 64^3 box: most of the box is empty.
+std::filesystem::path twoBlobs() {
+  GridSpec spec;
+  spec.max = glm::ivec3(63);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 64));
+  spec.value = [](glm::ivec3 i) {
+    glm::dvec3 p(i);
+    bool blob = glm::length(p - glm::dvec3(10)) < 8 || glm::length(p - glm::dvec3(53)) < 8;
+    return blob ? 4.0f : 0.0f;
+  };
+  return writeVdb("two-blobs.vdb", {spec});
+}
+
+TEST(LeaveOut, RaysThatMissTheBoxAreNotMarched) {
+  Volume volume = loadVolume(twoBlobs());
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene = small();
+  Camera away;
+  away.position = {0.5, 0.5, 3};
+  away.forward = {0, 0, 1};  // looking away from the volume
+  scene.camera = away;
+  Rendered r = render(renderer(), gpu, scene);
+  EXPECT_EQ(r.times.march.rays, 64u * 36u);
+  EXPECT_EQ(r.times.march.missedBox, r.times.march.rays);
+  EXPECT_EQ(r.times.march.samples, 0u);
+  scene.camera.reset();  // framed on the volume: most rays enter the box
+  Rendered framed = render(renderer(), gpu, scene);
+  EXPECT_LT(framed.times.march.missedBox, framed.times.march.rays);
+  EXPECT_GT(framed.times.march.samples, 0u);
+}
+
+TEST(LeaveOut, EmptyBlocksAreSkippedWithoutChangingTheImage) {
+  Volume volume = loadVolume(twoBlobs());
+  GpuVolume gpu = renderer().upload(volume);
+  Renderer noSkip;
+  noSkip.tuning.skipEmpty = false;
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Scene scene = small();
+    scene.method = method;
+    // Jumps move the step grid, so the two marches sample the blobs at other points: at fine
+    // steps that difference is far below the march's own error.
+    scene.quality.viewSteps = 1024;
+    Rendered skipped = render(renderer(), gpu, scene);
+    Rendered full = render(noSkip, gpu, scene);
+    EXPECT_GT(skipped.times.march.emptySkips, 0u);
+    EXPECT_EQ(full.times.march.emptySkips, 0u);
+    EXPECT_LT(skipped.times.march.samples, full.times.march.samples / 2) << methodName(method);
+    EXPECT_LT(relativeRmse(skipped.image, full.image), 5e-3) << methodName(method);
+  }
+}
+
+TEST(LeaveOut, OpaqueRaysStopEarlyWithoutChangingTheImage) {
+  GridSpec spec;
+  spec.max = glm::ivec3(15);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 16));
+  Volume volume = loadVolume(writeVdb("opaque-cube.vdb", {spec}));
+  GpuVolume gpu = renderer().upload(volume);
+  Renderer noStop;
+  noStop.tuning.earlyStop = false;
+  Scene scene = small();
+  scene.densityScale = 200;  // optical depth 200 across the cube
+  Rendered stopped = render(renderer(), gpu, scene);
+  Rendered full = render(noStop, gpu, scene);
+  EXPECT_GT(stopped.times.march.earlyStops, 0u);
+  EXPECT_LT(stopped.times.march.samples, full.times.march.samples / 2);
+  EXPECT_LT(relativeRmse(stopped.image, full.image), 1e-3);
+}
+
+TEST(LeaveOut, SolidsCostAShadowMapAndSurfaceShadingOnlyWhenPresent) {
+  Volume volume = loadVolume(twoBlobs());
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene = small();
+  Rendered none = render(renderer(), gpu, scene);
+  EXPECT_FALSE(ran(none.times, "shadow_map"));
+  EXPECT_TRUE(ran(none.times, "light_map_0"));
+  EXPECT_EQ(none.times.march.surfaces, 0u);
+  Solid floor;
+  floor.type = SolidType::Plane;
+  floor.a = {0, 0, 0};
+  floor.b = {0, 1, 0};
+  scene.solids = {floor};
+  Camera above;
+  above.position = {0.5, 2, 2};
+  above.forward = glm::normalize(glm::dvec3(0.5, 0, 0.5) - above.position);
+  above.up = glm::normalize(glm::cross(glm::cross(above.forward, glm::dvec3(0, 1, 0)), above.forward));
+  scene.camera = above;
+  Rendered withFloor = render(renderer(), gpu, scene);
+  EXPECT_TRUE(ran(withFloor.times, "shadow_map_0"));
+  EXPECT_GT(withFloor.times.march.surfaces, 0u);
+}
+
+TEST(LeaveOut, NoLightsNoLightPassAndDualBuildsNoMap) {
+  Volume volume = loadVolume(twoBlobs());
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene = small();
+  scene.lights.clear();
+  EXPECT_FALSE(ran(render(renderer(), gpu, scene).times, "light_map"));
+  scene = small();
+  scene.method = Method::Dual;
+  EXPECT_FALSE(ran(render(renderer(), gpu, scene).times, "light_map"));
+}
+
+TEST(LeaveOut, EachMapIsOnlyAsLargeAsTheQualityAsks) {
+  Volume volume = loadVolume(twoBlobs());
+  GpuVolume gpu = renderer().upload(volume);
+  for (const char* preset : {"draft", "preview", "final"}) {
+    Scene scene = small();
+    scene.quality = qualityPreset(preset);
+    PassTimes times;
+    LightMap map = renderer().buildLightMap(gpu, scene, 0, times);
+    const Quality& q = scene.quality;
+    // One face (a sun), one range layer, one warp layer and coefficients / 4 layers of RGBA32F.
+    EXPECT_EQ(map.bytes, std::uint64_t(q.mapSize) * q.mapSize * (2 + q.coefficients / 4) * 16) << preset;
+    EXPECT_EQ(map.coefficientCount, q.coefficients);
+  }
+}
+
+}  // namespace
+}  // namespace haze::test
