@@ -1,6 +1,7 @@
 // haze-bench: per-pass timings of the renderer on one real volume, in one process, as ratios
-// against the unlit march (the floor: the same view march with no light). Prints a Markdown
-// table; docs/PERFORMANCE.md records its output.
+// against the unlit march (the floor: the same view march with no light), then what each
+// leave-out saves at preview quality (the same render with the part switched off). Prints
+// Markdown tables; docs/PERFORMANCE.md records its output.
 //   haze-bench [--volume FILE] [--runs N] [--width W --height H]
 #include <algorithm>
 #include <chrono>
@@ -78,6 +79,45 @@ int main(int argc, char** argv) {
       std::printf("| %s | dual render | %.1f | %.2f | %.4f |\n", preset, dualMs, dualMs / floorMs, dualError);
       std::fflush(stdout);
     }
+
+    // What each leave-out saves: the same preview render with it and without it.
+    scene.quality = qualityPreset("preview");
+    scene.method = Method::Afm;
+    LightMap map = renderer.buildLightMap(gpu, scene, 0, ignored);
+    auto cameraMs = [&](const Renderer& r, const Scene& s, const LightMap& m) {
+      return timePass(runs, "camera", [&](PassTimes& t) { r.render(gpu, s, {&m}, t); });
+    };
+    PassTimes counts;
+    renderer.render(gpu, scene, {&map}, counts);
+    const MarchCounts& march = counts.march;
+    std::printf("\npreview, afm with its map built: %llu rays, %llu miss the box, %llu view steps sampled, "
+                "%llu empty-block jumps, %llu early stops\n\n",
+                (unsigned long long)march.rays, (unsigned long long)march.missedBox, (unsigned long long)march.samples,
+                (unsigned long long)march.emptySkips, (unsigned long long)march.earlyStops);
+    std::printf("| leave-out | pass | median ms, left out | median ms, run | saving |\n|---|---|---:|---:|---:|\n");
+    double onMs = cameraMs(renderer, scene, map);
+    Renderer full;
+    full.tuning.skipEmpty = false;
+    double offMs = cameraMs(full, scene, map);
+    std::printf("| empty-space skip | camera | %.1f | %.1f | %.2fx |\n", onMs, offMs, offMs / onMs);
+    full.tuning = RenderTuning{};
+    full.tuning.earlyStop = false;
+    offMs = cameraMs(full, scene, map);
+    std::printf("| early stop (view T < 1e-4) | camera | %.1f | %.1f | %.2fx |\n", onMs, offMs, offMs / onMs);
+    double mapMs = timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });
+    std::printf("| cached map (same light) | light map + camera | %.1f | %.1f | %.2fx |\n", onMs, mapMs + onMs,
+                (mapMs + onMs) / onMs);
+    Scene floorScene = scene;
+    Solid floor;
+    floor.type = SolidType::Plane;
+    floor.a = glm::dvec3(0, volume.worldBounds().first.y, 0);
+    floor.b = {0, 1, 0};
+    floorScene.solids = {floor};
+    double shadowMs = timePass(runs, "shadow_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, floorScene, 0, t); });
+    LightMap floorMap = renderer.buildLightMap(gpu, floorScene, 0, ignored);
+    double floorMs = cameraMs(renderer, floorScene, floorMap);
+    std::printf("| no solids (a floor plane added) | shadow map + camera | %.1f | %.1f | %.2fx |\n", onMs,
+                shadowMs + floorMs, (shadowMs + floorMs) / onMs);
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "haze-bench: " << e.what() << "\n";

@@ -3,8 +3,8 @@
 // quality and writes a CSV row: the image's error against a converged reference (dual at 1024
 // light and view steps), invalid pixels, and the map's behaviour along its light rays
 // (analyseLightMap: range violations before clamping, rises of the transmittance). Dual at
-// the same quality is in the table as the baseline.
-//   haze-stability OUT.csv [--preset NAME] [--width W --height H] [--case NAME]
+// the same quality is in the table as the baseline. Times are medians of --runs (3) runs.
+//   haze-stability OUT.csv [--preset NAME] [--width W --height H] [--runs N] [--case NAME]
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -144,15 +144,15 @@ int invalidPixels(const Image& image) {
 
 int main(int argc, char** argv) {
   if (argc < 2 || argv[1][0] == '-') {
-    std::cerr << "usage: haze-stability OUT.csv [--preset NAME] [--width W --height H] [--case NAME]\n";
+    std::cerr << "usage: haze-stability OUT.csv [--preset NAME] [--width W --height H] [--runs N] [--case NAME]\n";
     return 2;
   }
   const std::string csvPath = argv[1];
   std::string preset = "preview", only;
-  int width = 160, height = 90;
+  int width = 160, height = 90, runs = 3;
   for (int i = 2; i < argc; ++i) {
     std::string arg = argv[i];
-    int* value = arg == "--width" ? &width : arg == "--height" ? &height : nullptr;
+    int* value = arg == "--width" ? &width : arg == "--height" ? &height : arg == "--runs" ? &runs : nullptr;
     if (arg == "--preset" && i + 1 < argc) preset = argv[++i];
     else if (arg == "--case" && i + 1 < argc) only = argv[++i];
     else if (value && i + 1 < argc) *value = std::stoi(argv[++i]);
@@ -185,17 +185,17 @@ int main(int argc, char** argv) {
         csv << line << std::flush;
         std::fputs(line, stderr);
       };
+      PassTimes ignored;
       scene.method = Method::Dual;
-      PassTimes dualTimes;
-      Image dual = renderer.render(gpu, scene, {}, dualTimes);
-      row("dual", "", dual, MapReport{}, 0, bench::median({dualTimes.total()}));
+      double dualMs = bench::timePass(runs, "camera", [&](PassTimes& t) { renderer.render(gpu, scene, {}, t); });
+      row("dual", "", renderer.render(gpu, scene, {}, ignored), MapReport{}, 0, dualMs);
       scene.method = Method::Afm;
       for (const Variant& v : variants()) {
         renderer.tuning.map = v.map;
-        PassTimes times;
-        LightMap map = renderer.buildLightMap(gpu, scene, 0, times);
-        Image image = renderer.render(gpu, scene, {&map}, times);
-        row("afm", v.name, image, analyseLightMap(map), times.ms.front().second, times.ms[1].second);
+        double mapMs = bench::timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });
+        LightMap map = renderer.buildLightMap(gpu, scene, 0, ignored);
+        double cameraMs = bench::timePass(runs, "camera", [&](PassTimes& t) { renderer.render(gpu, scene, {&map}, t); });
+        row("afm", v.name, renderer.render(gpu, scene, {&map}, ignored), analyseLightMap(map), mapMs, cameraMs);
       }
       renderer.tuning = RenderTuning{};
     }
