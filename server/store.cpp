@@ -87,7 +87,13 @@ bool VolumeStore::isValidId(const std::string& id) {
 
 VolumeStore::VolumeStore(fs::path dataDir) : dir_(std::move(dataDir)) {
   for (const char* sub : {"volumes", "tmp", "corrupt"}) fs::create_directories(dir_ / sub);
-  for (const auto& entry : fs::directory_iterator(dir_ / "tmp")) fs::remove_all(entry.path());  // interrupted writes
+  // Interrupted writes. Other servers may share this folder and be writing now, so only what
+  // is older than any upload takes is removed.
+  const auto staleBefore = fs::file_time_type::clock::now() - kStaleTemporary;
+  for (const auto& entry : fs::directory_iterator(dir_ / "tmp")) {
+    std::error_code ignored;
+    if (entry.last_write_time(ignored) < staleBefore) fs::remove_all(entry.path(), ignored);
+  }
   for (const auto& entry : fs::directory_iterator(dir_ / "volumes")) {
     const fs::path file = entry.path();
     if (file.extension() != ".vdb") continue;
@@ -119,6 +125,8 @@ VolumeStore::VolumeStore(fs::path dataDir) : dir_(std::move(dataDir)) {
 std::pair<StoredVolume, bool> VolumeStore::put(const std::string& body) {
   const std::string id = sha256Hex(body);
   if (auto existing = find(id)) return {*existing, false};
+  // Two servers sharing the folder may store the same bytes at once: each writes its own
+  // temporary files, and the renames put identical content in place, whichever comes last.
   const fs::path tmp = dir_ / "tmp" / (id + "." + uniqueSuffix() + ".vdb");
   StoredVolume volume{id, body.size(), nullptr};
   try {
@@ -143,34 +151,49 @@ std::pair<StoredVolume, bool> VolumeStore::put(const std::string& body) {
 }
 
 std::optional<StoredVolume> VolumeStore::find(const std::string& id) const {
+  if (!isValidId(id)) return std::nullopt;
   std::lock_guard lock(mutex_);
+  std::error_code error;
+  const std::uint64_t bytes = fs::file_size(path(id), error);
+  if (error) {  // never stored, or deleted (possibly by another server sharing the folder)
+    volumes_.erase(id);
+    return std::nullopt;
+  }
   auto it = volumes_.find(id);
-  if (it == volumes_.end()) return std::nullopt;
-  return it->second;
+  if (it != volumes_.end()) return it->second;
+  // Stored by another server: its sidecar was renamed into place before the volume file.
+  try {
+    StoredVolume volume{id, bytes, nlohmann::json::parse(readFile(dir_ / "volumes" / (id + ".json")))};
+    return volumes_[id] = volume;
+  } catch (const std::exception& e) {
+    std::cerr << "haze-server: volume " << id << " has no readable description: " << e.what() << "\n";
+    return std::nullopt;
+  }
 }
 
 std::vector<StoredVolume> VolumeStore::list() const {
-  std::lock_guard lock(mutex_);
   std::vector<StoredVolume> out;
-  for (const auto& [id, v] : volumes_) out.push_back(v);
+  for (const auto& entry : fs::directory_iterator(dir_ / "volumes"))
+    if (entry.path().extension() == ".vdb")
+      if (auto volume = find(entry.path().stem().string())) out.push_back(*volume);
   return out;
 }
 
 bool VolumeStore::remove(const std::string& id) {
+  if (!isValidId(id)) return false;
   std::lock_guard lock(mutex_);
-  if (!volumes_.erase(id)) return false;
-  fs::remove(path(id));
+  volumes_.erase(id);
+  bool removed = fs::remove(path(id));
   fs::remove(dir_ / "volumes" / (id + ".json"));
   syncDirectory(dir_ / "volumes");
-  return true;
+  return removed;
 }
 
 fs::path VolumeStore::path(const std::string& id) const { return dir_ / "volumes" / (id + ".vdb"); }
 
 std::uint64_t VolumeStore::totalBytes() const {
-  std::lock_guard lock(mutex_);
   std::uint64_t total = 0;
-  for (const auto& [id, v] : volumes_) total += v.bytes;
+  for (const StoredVolume& v : list()) total += v.bytes;
   return total;
 }
 

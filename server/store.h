@@ -1,7 +1,10 @@
 // The durable volume store: content-addressed .vdb files under <data dir>/volumes, written
-// atomically (temporary file, fsync, validation, rename), indexed on start.
+// atomically (temporary file, fsync, validation, rename). The folder is the truth: several
+// servers may share it (replicas behind a load balancer); each keeps only a cache of the
+// descriptions and checks the folder on every look-up.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -37,10 +40,13 @@ class VolumeStore {
 
   static bool isValidId(const std::string& id);
 
+  // Temporary files older than this are left over from a crash and removed on start.
+  static constexpr std::chrono::hours kStaleTemporary{1};
+
  private:
   std::filesystem::path dir_;
   mutable std::mutex mutex_;
-  std::map<std::string, StoredVolume> volumes_;
+  mutable std::map<std::string, StoredVolume> volumes_;  // descriptions seen so far
 };
 
 // What the API says about a volume file: its grids, the chosen grid's world bounds and voxels.

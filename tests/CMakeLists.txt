@@ -27,3 +27,10 @@ target_compile_definitions(test_server PRIVATE HAZE_TEST_DATA_DIR="${CMAKE_CURRE
 add_dependencies(test_server haze-server)
 gtest_discover_tests(test_server DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 add_test(NAME openapi_matches_routes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_openapi.py ${PROJECT_SOURCE_DIR})
+
+# Deployment: three servers behind nginx on loopback, and the Kubernetes manifests' schemas.
+add_test(NAME scale_out COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_scale_out.sh $<TARGET_FILE:haze-server>
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(scale_out PROPERTIES TIMEOUT 300)
+add_test(NAME k8s_manifests COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_k8s.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(k8s_manifests PROPERTIES TIMEOUT 400)
