@@ -41,7 +41,7 @@ layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAX_LIGHT
 
 // Light transmittance at depth s reconstructed from one map texel: 1 before Kstart, the cosine
 // series on [Kstart, Kcut] (in the warped u), then optical depth continuing straight at the extinction found at Kcut.
-float texelTransmittance(int i, ivec3 texel, float s) {
+float texelTransmittance(int i, ivec3 texel, float s, bool transmittanceBasis) {
   vec4 range = texelFetch(lightMaps[i], texel, 0);  // Kstart, Kcut, tau(Kcut), sigma(Kcut)
   if (s <= range.x || !(range.y > range.x)) return 1.0;
   float x01 = (s - range.x) / (range.y - range.x);
@@ -49,7 +49,7 @@ float texelTransmittance(int i, ivec3 texel, float s) {
   vec3 knots = texelFetch(lightMaps[i], texel + ivec3(0, 0, 1), 0).xyz;
   vec4 c[COEFFICIENTS / 4];
   for (int j = 0; j < COEFFICIENTS / 4; ++j) c[j] = texelFetch(lightMaps[i], texel + ivec3(0, 0, 2 + j), 0);
-  return seriesTransmittance(c, warpToU(knots, x01), lights[i].map.z == 1.0, range.z);
+  return seriesTransmittance(c, warpToU(knots, x01), transmittanceBasis, range.z);
 }
 
 // Optical depth from x toward light i, read from its map (0 outside it). The four nearest
@@ -71,7 +71,7 @@ float lightOpticalDepth(int i, vec3 x) {
     float weight = (offset.x == 1 ? w.x : 1.0 - w.x) * (offset.y == 1 ? w.y : 1.0 - w.y);
     if (weight == 0.0) continue;
     ivec3 texel = ivec3(clamp(base + offset, ivec2(0), ivec2(size - 1)), layer);
-    transmittance += weight * texelTransmittance(i, texel, s);
+    transmittance += weight * texelTransmittance(i, texel, s, L.map.z == 1.0);
   }
   return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
 }
