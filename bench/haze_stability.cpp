@@ -130,16 +130,6 @@ std::vector<Variant> variants() {
   };
 }
 
-int invalidPixels(const Image& image) {
-  int bad = 0;
-  for (std::size_t i = 0; i < image.rgba.size(); i += 4) {
-    bool ok = image.rgba[i + 3] >= 0 && image.rgba[i + 3] <= 1;
-    for (int c = 0; c < 4; ++c) ok = ok && std::isfinite(image.rgba[i + c]) && image.rgba[i + c] >= 0;
-    bad += ok ? 0 : 1;
-  }
-  return bad;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -27,6 +27,8 @@ double maxAbsDifference(const Image& actual, const Image& reference);  // over R
 // PSNR in dB of the 8-bit sRGB images (RGB, exposure applied) that PNG output would hold;
 // infinite when they are identical.
 double psnr8bit(const Image& actual, const Image& reference, double exposure);
+// Pixels that break the renderer's contract: a channel not finite or negative, or alpha above 1.
+int invalidPixels(const Image& image);
 
 void writeFile(const std::filesystem::path& file, const std::vector<unsigned char>& bytes);
 

@@ -107,15 +107,4 @@ bool envFlag(const char* name) {
   return value && std::string(value) == "1";
 }
 
-int invalidPixels(const Image& image) {
-  int bad = 0;
-  for (std::size_t i = 0; i < image.rgba.size(); i += 4) {
-    bool ok = true;
-    for (int c = 0; c < 4; ++c) ok = ok && std::isfinite(image.rgba[i + c]) && image.rgba[i + c] >= 0;
-    ok = ok && image.rgba[i + 3] <= 1;
-    bad += ok ? 0 : 1;
-  }
-  return bad;
-}
-
 }  // namespace haze::test

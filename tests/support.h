@@ -41,7 +41,4 @@ void saveImages(const std::string& name, const Image& actual, const Image* expec
 // True when the environment variable is set to 1.
 bool envFlag(const char* name);
 
-// Every pixel finite, radiance >= 0, alpha in [0, 1]; counts the offenders.
-int invalidPixels(const Image& image);
-
 }  // namespace haze::test
