@@ -34,3 +34,5 @@ add_test(NAME scale_out COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_scale_out.sh $<
 set_tests_properties(scale_out PROPERTIES TIMEOUT 300)
 add_test(NAME k8s_manifests COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_k8s.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(k8s_manifests PROPERTIES TIMEOUT 400)
+add_test(NAME python_client COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_client.py
+         $<TARGET_FILE:haze-server> ${PROJECT_SOURCE_DIR})
