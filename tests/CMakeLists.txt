@@ -36,3 +36,6 @@ add_test(NAME k8s_manifests COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_k8s.sh ${PR
 set_tests_properties(k8s_manifests PROPERTIES TIMEOUT 400)
 add_test(NAME python_client COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_client.py
          $<TARGET_FILE:haze-server> ${PROJECT_SOURCE_DIR})
+add_test(NAME blender_addon COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_blender.sh $<TARGET_FILE:haze-server>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(blender_addon PROPERTIES TIMEOUT 900)

@@ -1,0 +1,119 @@
+"""End to end in headless Blender: the add-on installed from its zip previews a scene that
+imports a real VDB, with a camera and a sun, through a running haze-server; then the same
+scene rendered by Cycles (single scattering) is compared with Haze's image, against Cycles'
+own noise (two seeds).
+    blender -b --factory-startup --python-exit-code 1 --python tests/blender/test_addon.py -- \
+        SOURCE_DIR ADDON_ZIP SERVER_URL WIDTH HEIGHT SAMPLES [REPORT.json]"""
+import json
+import math
+import os
+import sys
+import tempfile
+
+import bpy
+
+sys.path.insert(0, os.path.dirname(__file__))
+import common  # noqa: E402
+
+source, zip_path, server, width, height, samples, *report = common.args()
+width, height, samples = int(width), int(height), int(samples)
+check = common.Checks()
+
+# The scene: the Bifrost torus (a ring standing in Blender's XZ plane), moved and scaled so
+# the object transform matters, a camera looking at it slightly from above, and a sun.
+scene = common.empty_scene()
+common.volume(scene, os.path.join(source, "tests", "data", "Autodesk_arnold-usd_torus01.vdb"), "voxel_fog_density",
+              density=0.5, color=(0.9, 0.9, 0.9), location=(0.5, -0.25, 0.0), scale=0.5)
+common.camera(scene, (-2.4, -9.0, 4.5), rotation=(75.9, 0, 0), lens=50)  # the ring's centre: (-2.4, -0.25, 2.3)
+common.light(scene, 'SUN', rotation=(30, 20, 0), energy=4, angle=0.0)
+common.resolution(scene, width, height)
+bpy.context.view_layer.update()
+common.install_addon(zip_path)  # after the scene: reading factory settings disables add-ons
+scene.haze.server_url = server
+scene.haze.preset = 'final'
+
+result = bpy.ops.haze.preview()
+check.true("operator finished", result == {'FINISHED'}, str(result))
+image = bpy.data.images.get("Haze Preview")
+check.true("image datablock", image is not None)
+haze = None
+if image is not None:
+    check.true("image size", tuple(image.size) == (width, height), str(tuple(image.size)))
+    haze = list(image.pixels)  # RGBA floats, bottom row first, linear
+    check.true("finite pixels", all(math.isfinite(p) for p in haze))
+    lit = sum(1 for i in range(0, len(haze), 4) if haze[i] > 1e-3)
+    check.true("the volume is lit and in frame", lit > 0.05 * width * height, f"{lit} lit pixels")
+
+# An unreachable server is reported with self.report (from a script, bpy.ops turns an ERROR
+# report into RuntimeError carrying the message).
+scene.haze.server_url = "http://127.0.0.1:9"
+try:
+    outcome = str(bpy.ops.haze.preview())
+except RuntimeError as e:
+    outcome = str(e)
+check.true("unreachable server reported", "unreachable" in outcome and "127.0.0.1:9" in outcome, outcome)
+scene.haze.server_url = server
+
+
+def cycles(seed):
+    """Cycles on the CPU, single scattering: no volume bounces, transparent bounces left on."""
+    scene.render.engine = 'CYCLES'
+    c = scene.cycles
+    c.device = 'CPU'
+    c.samples = samples
+    c.seed = seed
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.max_bounces = 8
+    c.volume_bounces = 0
+    c.transparent_max_bounces = 8
+    c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = 0
+    c.volume_step_rate = 0.25
+    scene.view_settings.view_transform = 'Standard'
+    volume_data = bpy.data.volumes[0]
+    volume_data.render.precision = 'FULL'  # float voxels, as Haze reads them
+    volume_data.render.clipping = 0.0      # no density cut-off
+    scene.render.image_settings.file_format = 'OPEN_EXR'
+    scene.render.image_settings.color_depth = '32'
+    path = os.path.join(tempfile.mkdtemp(), f"cycles-{seed}.exr")
+    scene.render.filepath = path
+    bpy.ops.render.render(write_still=True)
+    loaded = bpy.data.images.load(path)
+    pixels = list(loaded.pixels)
+    bpy.data.images.remove(loaded)
+    return pixels
+
+
+def relative_rmse(a, b):
+    num = sum((a[i + c] - b[i + c]) ** 2 for i in range(0, len(a), 4) for c in range(3))
+    den = sum(b[i + c] ** 2 for i in range(0, len(b), 4) for c in range(3))
+    return math.sqrt(num / den)
+
+
+if haze is not None:
+    first, second = cycles(1), cycles(2)
+    mean = [(x + y) / 2 for x, y in zip(first, second)]
+    noise = relative_rmse(first, second)           # two independent Cycles images
+    error = relative_rmse(haze, mean)              # Haze against the two seeds' mean
+    # The mean of two seeds carries noise / 2 of relative RMSE (each image noise / sqrt(2)).
+    brightness = sum(haze[i] for i in range(0, len(haze), 4)) / max(1e-9, sum(mean[i] for i in range(0, len(mean), 4)))
+    print(f"cycles cross-check: {width}x{height}, {samples} samples: Cycles seed-to-seed relative RMSE {noise:.4f}, "
+          f"Haze against the mean of the seeds {error:.4f} (expected noise floor {noise / 2:.4f}), "
+          f"mean red Haze / Cycles {brightness:.4f}")
+    if report:
+        for name, pixels in (("haze", haze), ("cycles", mean)):  # for a person to look at
+            png = bpy.data.images.new(name, width, height, float_buffer=True)
+            png.pixels = pixels
+            png.filepath_raw = os.path.splitext(report[0])[0] + f"-{name}.png"
+            png.file_format = 'PNG'
+            png.save()
+        with open(report[0], "w") as f:
+            json.dump({"width": width, "height": height, "samples": samples, "cycles_seed_rmse": noise,
+                       "haze_vs_cycles_rmse": error, "brightness_ratio": brightness}, f)
+    # Not yet within Cycles' noise (docs/DCC.md): Haze is 2-4% darker and 6-9% off in relative
+    # RMSE where the seeds differ by 1.5-5%. These bounds catch a broken translation (a wrong
+    # frame, scale or unit moves the image far more) and leave the open gap documented.
+    check.true("Haze close to Cycles", error <= 0.15, f"Haze vs Cycles {error:.4f}, Cycles seed-to-seed {noise:.4f}")
+    check.true("Haze as bright as Cycles", abs(brightness - 1) <= 0.06, f"ratio {brightness:.4f}")
+
+check.finish("blender add-on")
