@@ -110,7 +110,7 @@ if haze is not None:
         with open(report[0], "w") as f:
             json.dump({"width": width, "height": height, "samples": samples, "cycles_seed_rmse": noise,
                        "haze_vs_cycles_rmse": error, "brightness_ratio": brightness}, f)
-    # Not yet within Cycles' noise (docs/DCC.md): Haze is 2-4% darker and 6-9% off in relative
+    # Not yet within Cycles' noise (docs/DCC.md): Haze is 2-4% darker and 6-10% off in relative
     # RMSE where the seeds differ by 1.5-5%. These bounds catch a broken translation (a wrong
     # frame, scale or unit moves the image far more) and leave the open gap documented.
     check.true("Haze close to Cycles", error <= 0.15, f"Haze vs Cycles {error:.4f}, Cycles seed-to-seed {noise:.4f}")
