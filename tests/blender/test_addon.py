@@ -19,12 +19,12 @@ source, zip_path, server, width, height, samples, *report = common.args()
 width, height, samples = int(width), int(height), int(samples)
 check = common.Checks()
 
-# The scene: the Bifrost torus (a ring standing in Blender's XZ plane), moved and scaled so
-# the object transform matters, a camera looking at it slightly from above, and a sun.
+# The scene: the Houdini smoke (lying along Blender's Y: Houdini is Y-up and the file keeps its
+# frame), scaled by 0.05 so the object transform matters, a camera looking down at it and a sun.
 scene = common.empty_scene()
-common.volume(scene, os.path.join(source, "tests", "data", "Autodesk_arnold-usd_torus01.vdb"), "voxel_fog_density",
-              density=0.5, color=(0.9, 0.9, 0.9), location=(0.5, -0.25, 0.0), scale=0.5)
-common.camera(scene, (-2.4, -9.0, 4.5), rotation=(75.9, 0, 0), lens=50)  # the ring's centre: (-2.4, -0.25, 2.3)
+common.volume(scene, os.path.join(source, "tests", "data", "ImageEngine_cortex_smoke.vdb"), "density", density=1.0,
+              color=(0.9, 0.9, 0.9), location=(0.1, -0.2, 0.0), scale=0.05)
+common.camera(scene, (-0.27, 1.8, 12.0), lens=50)  # above the smoke's centre, (-0.27, 1.8, 0.03)
 common.light(scene, 'SUN', rotation=(30, 20, 0), energy=4, angle=0.0)
 common.resolution(scene, width, height)
 bpy.context.view_layer.update()
@@ -69,6 +69,7 @@ def cycles(seed):
     c.transparent_max_bounces = 8
     c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = 0
     c.volume_step_rate = 0.25
+    c.filter_width = 0.01  # Haze traces one ray through each pixel's centre: no pixel filter
     scene.view_settings.view_transform = 'Standard'
     volume_data = bpy.data.volumes[0]
     volume_data.render.precision = 'FULL'  # float voxels, as Haze reads them
@@ -110,10 +111,11 @@ if haze is not None:
         with open(report[0], "w") as f:
             json.dump({"width": width, "height": height, "samples": samples, "cycles_seed_rmse": noise,
                        "haze_vs_cycles_rmse": error, "brightness_ratio": brightness}, f)
-    # Not yet within Cycles' noise (docs/DCC.md): Haze is 2-4% darker and 6-10% off in relative
-    # RMSE where the seeds differ by 1.5-5%. These bounds catch a broken translation (a wrong
-    # frame, scale or unit moves the image far more) and leave the open gap documented.
-    check.true("Haze close to Cycles", error <= 0.15, f"Haze vs Cycles {error:.4f}, Cycles seed-to-seed {noise:.4f}")
-    check.true("Haze as bright as Cycles", abs(brightness - 1) <= 0.06, f"ratio {brightness:.4f}")
+    # Within Cycles' own noise plus Haze's own error: the mean of two seeds carries about half
+    # the seed-to-seed RMSE, and the final preset aims at 1% (docs/DCC.md); 1.5x that combined
+    # figure fails on any wrong frame, scale, unit or density space.
+    bound = 1.5 * math.sqrt(0.01 ** 2 + (noise / 2) ** 2)
+    check.true("Haze within Cycles' noise", error <= bound, f"Haze vs Cycles {error:.4f}, bound {bound:.4f}")
+    check.true("Haze as bright as Cycles", abs(brightness - 1) <= max(0.02, noise), f"ratio {brightness:.4f}")
 
 check.finish("blender add-on")

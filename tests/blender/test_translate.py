@@ -87,9 +87,13 @@ check.close("spot inner half-angle", spot["inner_deg"],
 check.close("spot intensity", spot["intensity"], 50 / (4 * math.pi) / 4)
 check.true("area light reported", any("area lights are not translated" in n for n in notes), notes)
 medium = haze["medium"]
-check.close("density per Haze unit (scale 2: twice Blender's per unit)", medium["density_scale"], 10)
+check.close("density in object space (Blender's default) passes unchanged", medium["density_scale"], 5)
 check.close("albedo", medium["albedo"], (0.8, 0.7, 0.6))
 check.close("anisotropy", medium["anisotropy"], 0.3)
+
+bpy.data.volumes[0].render.space = 'WORLD'  # density per world unit: Haze's unit is half of it
+haze, _, _ = run(scene)
+check.close("density in world space, object scaled 2", haze["medium"]["density_scale"], 10)
 
 # 4. What cannot be translated is said plainly.
 scene = common.empty_scene()

@@ -5,8 +5,11 @@ Frames. Haze renders in the VDB file's own world frame; Blender places the file'
 its own through the volume object's matrix M, and draws voxel (i, j, k) at G (i+1/2, j+1/2,
 k+1/2) where OpenVDB puts it at G (i, j, k) (G: the grid's index-to-world transform). So a
 Blender world point x maps to Haze as M^-1 x - L (1/2, 1/2, 1/2), L being G's linear part, and
-a direction d as M^-1 d. Distances shrink by k = the cube root of |det M^-1|, so extinction
-per unit grows by 1/k and point intensities by k^2 (exact for uniform scale only).
+a direction d as M^-1 d. Lengths in that frame are k times Blender's world lengths, k = the cube
+root of |det M^-1|, so point intensities are multiplied by k^2 (exact for uniform scale only).
+Density: Blender's volume render space 'OBJECT' (the default) measures it per object unit,
+which is the VDB's unit, so it passes unchanged; 'WORLD' measures it per world unit, so it is
+divided by k.
 
 Units (Blender's conventions, docs/DCC.md):
 - Sun: `energy` is irradiance in W/m^2, Haze's directional intensity (irradiance).
@@ -210,7 +213,9 @@ def translate(scene, settings, active=None):
     frame = Frame(obj, grid)
     if not frame.uniform:
         notes.append(f"volume '{obj.name}' is scaled non-uniformly: light intensities and density use the mean scale")
-    medium_fields["density_scale"] /= frame.length_scale
+    if obj.data.render.space == 'WORLD':
+        # Density per world unit; Haze measures in the VDB's (object) units.
+        medium_fields["density_scale"] /= frame.length_scale
     width, height = output_size(scene, settings)
     if world_is_lit(scene.world):
         notes.append("world lighting is not translated (Haze renders the lights only)")
