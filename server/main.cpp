@@ -233,8 +233,10 @@ int main(int argc, char** argv) {
     if (withVolume(req, res)) renderRoute(req.body, req.matches[1], res);
   });
   server.Get("/metrics", [&](const httplib::Request&, httplib::Response& res) {
-    res.set_content(metrics.text(service.stats(), store->list().size(), store->totalBytes()),
-                    "text/plain; version=0.0.4");
+    const std::vector<haze::StoredVolume> volumes = store->list();  // one scan of the shared folder
+    std::uint64_t bytes = 0;
+    for (const haze::StoredVolume& v : volumes) bytes += v.bytes;
+    res.set_content(metrics.text(service.stats(), volumes.size(), bytes), "text/plain; version=0.0.4");
   });
 
   // 3. Listen until SIGTERM or SIGINT; the signal handler only sets a flag.

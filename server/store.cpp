@@ -191,10 +191,4 @@ bool VolumeStore::remove(const std::string& id) {
 
 fs::path VolumeStore::path(const std::string& id) const { return dir_ / "volumes" / (id + ".vdb"); }
 
-std::uint64_t VolumeStore::totalBytes() const {
-  std::uint64_t total = 0;
-  for (const StoredVolume& v : list()) total += v.bytes;
-  return total;
-}
-
 }  // namespace haze

@@ -36,7 +36,6 @@ class VolumeStore {
   std::vector<StoredVolume> list() const;
   bool remove(const std::string& id);
   std::filesystem::path path(const std::string& id) const;
-  std::uint64_t totalBytes() const;
 
   static bool isValidId(const std::string& id);
 

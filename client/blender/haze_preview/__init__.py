@@ -133,24 +133,24 @@ def _draw(layout, context):
     layout.operator(HAZE_OT_preview.bl_idname, icon='RENDER_STILL')
 
 
-class HAZE_PT_sidebar(bpy.types.Panel):
+class HazePanel:
+    """The same panel in two places; Blender needs one Panel class per place."""
     bl_label = "Haze Preview"
+
+    def draw(self, context):
+        _draw(self.layout, context)
+
+
+class HAZE_PT_sidebar(HazePanel, bpy.types.Panel):
     bl_space_type = 'VIEW_3D'
     bl_region_type = 'UI'
     bl_category = "Haze"
 
-    def draw(self, context):
-        _draw(self.layout, context)
 
-
-class HAZE_PT_render(bpy.types.Panel):
-    bl_label = "Haze Preview"
+class HAZE_PT_render(HazePanel, bpy.types.Panel):
     bl_space_type = 'PROPERTIES'
     bl_region_type = 'WINDOW'
     bl_context = "render"
-
-    def draw(self, context):
-        _draw(self.layout, context)
 
 
 classes = (HazeSettings, HAZE_OT_preview, HAZE_PT_sidebar, HAZE_PT_render)
