@@ -2,7 +2,7 @@
 // against the unlit march (the floor: the same view march with no light), then what each
 // leave-out saves at preview quality (the same render with the part switched off). Prints
 // Markdown tables; docs/PERFORMANCE.md records its output.
-//   haze-bench [--volume FILE] [--runs N] [--width W --height H]
+//   haze-bench [--volume FILE] [--runs N] [--width W --height H] [--reference-steps N]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,17 +20,45 @@ namespace {
 using namespace haze;
 using bench::timePass;
 
+// The dense smoke scene of docs/PERFORMANCE.md (issue 10): sigma_t = 0.5 density, one sun
+// along (0.3, -1, -0.4) at intensity 4 pi, seen from (70, 45, 70). `lights` suns share its
+// intensity, turned about the vertical axis by 360 / lights degrees each.
+Scene denseSmoke(int width, int height, int lights = 1) {
+  Scene scene;
+  scene.densityScale = 0.5;
+  Camera camera;
+  camera.position = {70, 45, 70};
+  camera.forward = glm::normalize(glm::dvec3(-7, 40, 0) - camera.position);
+  camera.up = glm::normalize(glm::cross(glm::cross(camera.forward, glm::dvec3(0, 1, 0)), camera.forward));
+  camera.fovYDeg = 45;
+  scene.camera = camera;
+  scene.lights.clear();
+  for (int i = 0; i < lights; ++i) {
+    Light sun;
+    double angle = 2 * M_PI * i / lights;
+    glm::dvec3 d(0.3, -1, -0.4);
+    sun.direction = glm::normalize(glm::dvec3(d.x * std::cos(angle) - d.z * std::sin(angle), d.y,
+                                              d.x * std::sin(angle) + d.z * std::cos(angle)));
+    sun.intensity = 4 * M_PI / lights;
+    scene.lights.push_back(sun);
+  }
+  scene.output.width = width;
+  scene.output.height = height;
+  return scene;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string file = HAZE_BENCH_VOLUME;
-  int runs = 5, width = 640, height = 360;
+  int runs = 5, width = 640, height = 360, referenceSteps = 1024;
   for (int i = 1; i + 1 < argc; i += 2) {
     std::string arg = argv[i];
     if (arg == "--volume") file = argv[i + 1];
     else if (arg == "--runs") runs = std::stoi(argv[i + 1]);
     else if (arg == "--width") width = std::stoi(argv[i + 1]);
     else if (arg == "--height") height = std::stoi(argv[i + 1]);
+    else if (arg == "--reference-steps") referenceSteps = std::stoi(argv[i + 1]);
     else { std::cerr << "haze-bench: unknown option " << arg << "\n"; return 2; }
   }
   try {
@@ -38,45 +66,61 @@ int main(int argc, char** argv) {
     Renderer renderer;
     Volume volume = loadVolume(file);
     GpuVolume gpu = renderer.upload(volume);
-
-    Scene scene;
-    scene.lights = {defaultLight()};
-    scene.output.width = width;
-    scene.output.height = height;
-
+    Scene scene = denseSmoke(width, height);
     PassTimes ignored;
-    const auto [reference, referenceError] = bench::convergedReference(renderer, gpu, scene);
+    const auto [reference, referenceError] = bench::convergedReference(renderer, gpu, scene, referenceSteps);
 
-    std::printf("volume: %s (%dx%dx%d voxels), %dx%d pixels, median of %d runs\n", file.c_str(), volume.dims.x,
-                volume.dims.y, volume.dims.z, width, height, runs);
+    std::printf("volume: %s (%dx%dx%d voxels), dense smoke scene, %dx%d pixels, median of %d runs\n", file.c_str(),
+                volume.dims.x, volume.dims.y, volume.dims.z, width, height, runs);
     std::printf("GL: %s | %s | %s platform\n", context.info().renderer.c_str(), context.info().version.c_str(),
                 context.info().platform.c_str());
-    std::printf("reference: dual, 1024 light and view steps; its relative RMSE against 2048 steps: %.5f\n\n",
-                referenceError);
-    std::printf("| quality | pass | median ms | x unlit march | relative RMSE vs reference |\n");
-    std::printf("|---|---|---:|---:|---:|\n");
+    std::printf("reference: dual, %d light and view steps; its relative RMSE against %d steps: %.5f\n\n",
+                referenceSteps, 2 * referenceSteps, referenceError);
+    std::printf("| quality | pass | median ms | x unlit march | x dual camera | relative RMSE vs reference |\n");
+    std::printf("|---|---|---:|---:|---:|---:|\n");
     for (const char* preset : {"draft", "preview", "final"}) {
       scene.quality = qualityPreset(preset);
       Scene unlit = scene;
       unlit.lights.clear();
       double floorMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.renderScene(gpu, unlit, t); });
-
-      scene.method = Method::Afm;
-      double mapMs = timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });
-      LightMap map = renderer.buildLightMap(gpu, scene, 0, ignored);
-      double afmMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.render(gpu, scene, {&map}, t); });
-      double afmError = relativeRmse(renderer.render(gpu, scene, {&map}, ignored), reference);
-
       scene.method = Method::Dual;
       double dualMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.renderScene(gpu, scene, t); });
       double dualError = relativeRmse(renderer.renderScene(gpu, scene, ignored), reference);
-
       const Quality& q = scene.quality;
-      std::printf("| %s (map %d, %d coeffs, %d light / %d view steps) | unlit march | %.1f | 1.00 | |\n", preset,
-                  q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, floorMs);
-      std::printf("| %s | afm map build | %.1f | %.2f | |\n", preset, mapMs, mapMs / floorMs);
-      std::printf("| %s | afm render, map built | %.1f | %.2f | %.4f |\n", preset, afmMs, afmMs / floorMs, afmError);
-      std::printf("| %s | dual render | %.1f | %.2f | %.4f |\n", preset, dualMs, dualMs / floorMs, dualError);
+      std::printf("| %s (map %d, %d values, %d light / %d view steps) | unlit march | %.1f | 1.00 | %.2f | |\n",
+                  preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, floorMs, floorMs / dualMs);
+      scene.method = Method::Afm;
+      for (MapKind kind : {MapKind::Levels, MapKind::Dct}) {
+        scene.quality.map = kind;
+        const char* name = mapKindName(kind);
+        double mapMs = timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });
+        LightMap map = renderer.buildLightMap(gpu, scene, 0, ignored);
+        double afmMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.render(gpu, scene, {&map}, t); });
+        double afmError = relativeRmse(renderer.render(gpu, scene, {&map}, ignored), reference);
+        std::printf("| %s | afm %s map build | %.1f | %.2f | %.2f | |\n", preset, name, mapMs, mapMs / floorMs,
+                    mapMs / dualMs);
+        std::printf("| %s | afm %s render, map built | %.1f | %.2f | %.2f | %.4f |\n", preset, name, afmMs,
+                    afmMs / floorMs, afmMs / dualMs, afmError);
+      }
+      scene.quality.map = MapKind::Levels;
+      std::printf("| %s | dual render | %.1f | %.2f | 1.00 | %.4f |\n", preset, dualMs, dualMs / floorMs, dualError);
+      std::fflush(stdout);
+    }
+
+    // Cost against the number of lights: suns spread around the vertical axis, preview.
+    std::printf("\n| suns | afm camera ms (maps built) | x 1 sun | dual camera ms | x 1 sun |\n|---:|---:|---:|---:|---:|\n");
+    double afmOne = 0, dualOne = 0;
+    for (int lights : {1, 2, 4, 8}) {
+      Scene many = denseSmoke(width, height, lights);
+      std::vector<LightMap> maps;
+      std::vector<const LightMap*> pointers;
+      for (int i = 0; i < lights; ++i) maps.push_back(renderer.buildLightMap(gpu, many, i, ignored));
+      for (const LightMap& m : maps) pointers.push_back(&m);
+      double afmMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.render(gpu, many, pointers, t); });
+      many.method = Method::Dual;
+      double dualMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.renderScene(gpu, many, t); });
+      if (lights == 1) afmOne = afmMs, dualOne = dualMs;
+      std::printf("| %d | %.1f | %.2f | %.1f | %.2f |\n", lights, afmMs, afmMs / afmOne, dualMs, dualMs / dualOne);
       std::fflush(stdout);
     }
 

@@ -35,14 +35,14 @@ struct Reference {
   double selfError;  // relative RMSE against the same render at twice the steps
 };
 
-// The converged reference of `scene`: dual at 1024 light and view steps, with its own
-// difference from 2048 steps as the evidence that it has converged.
-inline Reference convergedReference(const Renderer& renderer, const GpuVolume& volume, Scene scene) {
+// The converged reference of `scene`: dual at `steps` (1024) light and view steps, with its
+// own difference from twice the steps as the evidence that it has converged.
+inline Reference convergedReference(const Renderer& renderer, const GpuVolume& volume, Scene scene, int steps = 1024) {
   PassTimes ignored;
   scene.method = Method::Dual;
-  scene.quality.lightSteps = scene.quality.viewSteps = 1024;
+  scene.quality.lightSteps = scene.quality.viewSteps = steps;
   Image image = renderer.renderScene(volume, scene, ignored);
-  scene.quality.lightSteps = scene.quality.viewSteps = 2048;
+  scene.quality.lightSteps = scene.quality.viewSteps = 2 * steps;
   double selfError = relativeRmse(image, renderer.renderScene(volume, scene, ignored));
   return {std::move(image), selfError};
 }

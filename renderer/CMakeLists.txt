@@ -1,5 +1,7 @@
 haze_embed_shaders(embedded_shaders
   ${PROJECT_SOURCE_DIR}/shaders/common.glsl
+  ${PROJECT_SOURCE_DIR}/shaders/levels.glsl
+  ${PROJECT_SOURCE_DIR}/shaders/light_levels.comp
   ${PROJECT_SOURCE_DIR}/shaders/light_map.comp
   ${PROJECT_SOURCE_DIR}/shaders/shadow_map.comp
   ${PROJECT_SOURCE_DIR}/shaders/camera.comp)

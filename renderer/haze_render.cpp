@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
           {"passes", passes},
           {"total_ms", std::round(times.total() * 1000) / 1000},
           {"quality", {{"preset", q.preset}, {"map_size", q.mapSize}, {"coefficients", q.coefficients},
-                       {"light_steps", q.lightSteps}, {"view_steps", q.viewSteps}}},
+                       {"map", haze::mapKindName(q.map)}, {"light_steps", q.lightSteps}, {"view_steps", q.viewSteps}}},
           {"march", {{"rays", times.march.rays}, {"missed_box", times.march.missedBox},
                      {"samples", times.march.samples}, {"empty_skips", times.march.emptySkips},
                      {"early_stops", times.march.earlyStops}, {"surfaces", times.march.surfaces}}},

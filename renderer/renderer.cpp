@@ -103,6 +103,7 @@ void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, con
     g.lightFromLocal = glm::mat4(glm::dmat4(rotation));
     g.ortho = glm::vec4(glm::vec2(glm::dvec2(lo) - margin), glm::vec2(span + 2.0 * margin));
     g.map.x = float(lo.z - 1e-3 * (hi.z - lo.z) - 1e-6 * volume.diagonalWorld);
+    g.map.w = float((hi.z - g.map.x) * (1 + 1e-3) + 1e-6 * volume.diagonalWorld);
     g.params.z = 0;
   } else {
     // One frustum aimed at the box when it fits comfortably, else a cube around the light.
@@ -126,6 +127,9 @@ void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, con
       tanHalf = tanHalf * (1.0 + 4.0 / scene.quality.mapSize) + 1e-9;
     }
     g.lightFromLocal = glm::mat4(glm::dmat4(rotation) * glm::translate(glm::dmat4(1.0), -lightPos));
+    double farthest = 0;
+    for (const auto& p : volume.cornersLocal) farthest = std::max(farthest, glm::length(p - lightPos));
+    g.map.w = float(farthest * (1 + 1e-3) + 1e-6 * volume.diagonalWorld);
     g.params.y = cube ? 6.0f : 1.0f;
     g.params.z = 1;
     g.params.w = float(tanHalf);
@@ -165,8 +169,9 @@ std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int in
     return std::string(b);
   };
   // Spot angles, colour and intensity are applied in the camera pass: not part of the map.
-  std::snprintf(buffer, sizeof buffer, "|light=%d|sigma=%.17g|map=%d,%d,%d", int(l.type), scene.densityScale,
-                scene.quality.mapSize, scene.quality.coefficients, scene.quality.lightSteps);
+  std::snprintf(buffer, sizeof buffer, "|light=%d|sigma=%.17g|map=%s,%d,%d,%d", int(l.type), scene.densityScale,
+                mapKindName(scene.quality.map), scene.quality.mapSize, scene.quality.coefficients,
+                scene.quality.lightSteps);
   key += buffer;
   key += l.type == LightType::Directional ? "|dir=" + v3(l.direction) : "|pos=" + v3(l.position);
   for (const Solid& s : scene.solids) {
@@ -178,10 +183,11 @@ std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int in
 
 MapReport analyseLightMap(const LightMap& map) {
   const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
-  const int perFace = 2 + map.coefficientCount / 4;
+  const bool levels = map.kind == MapKind::Levels;
+  const int perFace = (levels ? 0 : 2) + map.coefficientCount / 4;
   const std::size_t layerFloats = std::size_t(size) * size * 4;
   std::vector<float> data(layerFloats * faces * perFace);
-  glGetTextureImage(map.coefficients.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(data.size() * sizeof(float)), data.data());
+  glGetTextureImage(map.attenuation.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(data.size() * sizeof(float)), data.data());
   checkGl("light map read-back");
 
   constexpr int kPoints = 65;
@@ -192,24 +198,40 @@ MapReport analyseLightMap(const LightMap& map) {
   std::vector<double> c(map.coefficientCount);
   for (int face = 0; face < faces; ++face)
     for (std::size_t texel = 0; texel < std::size_t(size) * size; ++texel) {
-      const float* range = &data[std::size_t(face * perFace) * layerFloats + texel * 4];
-      if (!(range[1] > range[0])) continue;
       for (int k = 0; k < map.coefficientCount; ++k)
-        c[k] = data[std::size_t(face * perFace + 2 + k / 4) * layerFloats + texel * 4 + k % 4];
-      const double tauCut = range[2], lowestT = std::exp(-tauCut);
+        c[k] = data[std::size_t(face * perFace + (levels ? 0 : 2) + k / 4) * layerFloats + texel * 4 + k % 4];
+      const float* range = &data[std::size_t(face * perFace) * layerFloats + texel * 4];
+      // Levels: c = Kstart, Kend, A, knot depths (shaders/levels.glsl); DCT: the series.
+      if (levels ? !(c[2] > 0 && c[1] > c[0]) : !(range[1] > range[0])) continue;
+      const double tauCut = range[2], lowestT = levels ? 1 - c[2] : std::exp(-tauCut);
+      const int knots = map.coefficientCount - 2;
       double lowest = 1, rise = 0;
       for (int p = 0; p < kPoints; ++p) {
-        // The series at x by the Chebyshev recurrence, as shaders/common.glsl evaluates it.
-        double c1 = std::cos(M_PI * double(p) / (kPoints - 1)), cPrev = c1, cCur = 1, v = -0.5 * c[0];
-        for (int k = 0; k < map.coefficientCount; ++k) {
-          v += c[k] * cCur;
-          double cNext = 2 * c1 * cCur - cPrev;
-          cPrev = cCur;
-          cCur = cNext;
+        double raw;
+        if (levels) {
+          // The knot interval holding x, then tau linear in it, as levelsOpticalDepth does.
+          double x = c[0] + (c[1] - c[0]) * p / (kPoints - 1), lo = c[0], hi = c[1];
+          int n = 0;
+          for (int j = 1; j < knots; ++j) {
+            if (c[j + 2] <= x) { lo = c[j + 2]; n = j; }
+            else hi = std::min(hi, c[j + 2]);
+          }
+          double f = hi > lo ? std::clamp((x - lo) / (hi - lo), 0.0, 1.0) : 1.0;
+          double tauLo = -std::log(1 - double(n) / knots * c[2]), tauHi = -std::log(1 - double(n + 1) / knots * c[2]);
+          raw = std::exp(-(tauLo + f * (tauHi - tauLo)));
+        } else {
+          // The series at x by the Chebyshev recurrence, as shaders/common.glsl evaluates it.
+          double c1 = std::cos(M_PI * double(p) / (kPoints - 1)), cPrev = c1, cCur = 1, v = -0.5 * c[0];
+          for (int k = 0; k < map.coefficientCount; ++k) {
+            v += c[k] * cCur;
+            double cNext = 2 * c1 * cCur - cPrev;
+            cPrev = cCur;
+            cCur = cNext;
+          }
+          raw = transmittanceBasis ? v : std::exp(-v);
         }
-        double raw = transmittanceBasis ? v : std::exp(-v);
         if (raw > 1 + kSlack || raw < lowestT - kSlack) ++report.rangeViolations;
-        double t = transmittanceBasis ? std::clamp(v, lowestT, 1.0) : std::exp(-std::clamp(v, 0.0, tauCut));
+        double t = std::clamp(raw, lowestT, 1.0);
         rise = std::max(rise, t - lowest);
         lowest = std::min(lowest, t);
       }
@@ -234,18 +256,26 @@ Renderer::Renderer() {
   dualProgram_ = buildComputeProgram("camera.comp", defines_ + "#define METHOD_DUAL 1\n");
 }
 
-const Program& Renderer::lightProgram(int coefficients) const {
-  auto [it, added] = lightPrograms_.try_emplace(coefficients);
+namespace {
+// The defines that size a map's programs: CHANNELS for levels, COEFFICIENTS for the DCT.
+std::string mapDefines(MapKind kind, int coefficients) {
+  return std::string(kind == MapKind::Levels ? "#define CHANNELS " : "#define COEFFICIENTS ") +
+         std::to_string(coefficients) + "\n";
+}
+}  // namespace
+
+const Program& Renderer::lightProgram(MapKind kind, int coefficients) const {
+  auto [it, added] = lightPrograms_.try_emplace(ProgramKey{kind, coefficients});
   if (added)
-    it->second = buildComputeProgram("light_map.comp", defines_ + "#define COEFFICIENTS " + std::to_string(coefficients) + "\n");
+    it->second = buildComputeProgram(kind == MapKind::Levels ? "light_levels.comp" : "light_map.comp",
+                                     defines_ + mapDefines(kind, coefficients));
   return it->second;
 }
 
-const Program& Renderer::afmProgram(int coefficients) const {
-  auto [it, added] = afmPrograms_.try_emplace(coefficients);
+const Program& Renderer::afmProgram(MapKind kind, int coefficients) const {
+  auto [it, added] = afmPrograms_.try_emplace(ProgramKey{kind, coefficients});
   if (added)
-    it->second = buildComputeProgram("camera.comp", defines_ + "#define METHOD_AFM 1\n#define COEFFICIENTS " +
-                                                        std::to_string(coefficients) + "\n");
+    it->second = buildComputeProgram("camera.comp", defines_ + "#define METHOD_AFM 1\n" + mapDefines(kind, coefficients));
   return it->second;
 }
 
@@ -315,28 +345,37 @@ GpuVolume Renderer::upload(const Volume& volume) const {
   return gpu;
 }
 
-LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, int index, PassTimes& times) const {
-  const Light& light = scene.lights.at(index);
-  LightMap map;
-  map.projection = lightBasics(light, volume);
-  fitProjection(map.projection, light, volume, scene);
-  map.projection.radiance = glm::vec4(0, 0, 0, map.projection.radiance.w);
-  map.projection.map.z = tuning.map.basis == MapBasis::Transmittance ? 1.0f : 0.0f;
+// Levels (shaders/light_levels.comp): the march, then the fill of empty texels' knots.
+void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
+  const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
+  const int layers = faces * scene.quality.coefficients / 4;
+  map.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(map.attenuation.name(), 1, GL_RGBA16, size, size, layers);
+  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  GLuint program = lightProgram(MapKind::Levels, scene.quality.coefficients).name();
+  glUseProgram(program);
+  setVolumeUniforms(program, volume, scene);
+  set(program, "lightIndex", 0);
+  set(program, "lightSteps", scene.quality.lightSteps);
+  glBindImageTexture(0, map.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA16);
+  for (int fill = 0; fill < 2; ++fill) {
+    set(program, "fillPass", fill);
+    glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
+    glMemoryBarrier(fill == 0 ? GL_SHADER_IMAGE_ACCESS_BARRIER_BIT : GL_TEXTURE_FETCH_BARRIER_BIT);
+  }
+  map.bytes = std::uint64_t(size) * size * layers * 8;
+}
 
-  const int size = scene.quality.mapSize;
-  const int faces = int(map.projection.params.y);
+// The seed's DCT (shaders/light_map.comp) with tuning.map's variant.
+void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
+  const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
   const int layers = faces * (2 + scene.quality.coefficients / 4);
-  Buffer lights;
-  bindLights({map.projection}, lights);
-  Buffer solids = solidsBuffer(scene, volume);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, solids.name());
-
-  Stopwatch lightClock;
-  map.coefficients = createTexture(GL_TEXTURE_2D_ARRAY);
-  glTextureStorage3D(map.coefficients.name(), 1, GL_RGBA32F, size, size, layers);
-  map.coefficientCount = scene.quality.coefficients;
-  map.basis = tuning.map.basis;
-  GLuint program = lightProgram(scene.quality.coefficients).name();
+  map.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(map.attenuation.name(), 1, GL_RGBA32F, size, size, layers);
+  GLuint program = lightProgram(MapKind::Dct, scene.quality.coefficients).name();
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
@@ -346,12 +385,35 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
   set(program, "warp", tuning.map.warp ? 1 : 0);
   set(program, "windowMode", int(tuning.map.window));
   set(program, "monotoneTolerance", float(tuning.map.riseTolerance));
-  glBindImageTexture(0, map.coefficients.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+  glBindImageTexture(0, map.attenuation.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
   glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+  map.bytes = std::uint64_t(size) * size * layers * 16;
+}
+
+LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, int index, PassTimes& times) const {
+  const Light& light = scene.lights.at(index);
+  LightMap map;
+  map.projection = lightBasics(light, volume);
+  fitProjection(map.projection, light, volume, scene);
+  map.projection.radiance = glm::vec4(0, 0, 0, map.projection.radiance.w);
+  map.kind = scene.quality.map;
+  map.coefficientCount = scene.quality.coefficients;
+  map.basis = tuning.map.basis;
+  map.projection.map.z = map.kind == MapKind::Dct && map.basis == MapBasis::Transmittance ? 1.0f : 0.0f;
+
+  const int size = scene.quality.mapSize;
+  const int faces = int(map.projection.params.y);
+  Buffer lights;
+  bindLights({map.projection}, lights);
+  Buffer solids = solidsBuffer(scene, volume);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, solids.name());
+
+  Stopwatch lightClock;
+  if (map.kind == MapKind::Levels) buildLevels(volume, scene, map);
+  else buildDct(volume, scene, map);
   glFinish();
   times.add("light_map_" + std::to_string(index), lightClock.ms());
-  map.bytes = std::uint64_t(size) * size * layers * 16;
 
   if (!scene.solids.empty()) {
     Stopwatch shadowClock;
@@ -359,7 +421,7 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
     glTextureStorage3D(map.shadow.name(), 1, GL_R32F, size, size, faces);
     glTextureParameteri(map.shadow.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTextureParameteri(map.shadow.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    program = shadowProgram_.name();
+    GLuint program = shadowProgram_.name();
     glUseProgram(program);
     setVolumeUniforms(program, volume, scene);
     set(program, "lightIndex", 0);
@@ -381,8 +443,8 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   if (afm && maps.size() != scene.lights.size())
     throw Error(ErrorCode::Internal, "", "render: one light map per light is required for afm");
   for (const LightMap* map : maps)
-    if (afm && map->coefficientCount != scene.quality.coefficients)
-      throw Error(ErrorCode::Internal, "", "render: a light map was built with other coefficients than the scene's");
+    if (afm && (map->coefficientCount != scene.quality.coefficients || map->kind != scene.quality.map))
+      throw Error(ErrorCode::Internal, "", "render: a light map was built with other parameters than the scene's");
   Stopwatch cameraClock;
   Camera camera = scene.camera.value_or(Camera{});
   if (!scene.camera && !volume.empty) camera = frameCamera(volume.worldMin, volume.worldMax);
@@ -407,12 +469,12 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const int width = scene.output.width, height = scene.output.height;
   Texture target = createTexture(GL_TEXTURE_2D);
   glTextureStorage2D(target.name(), 1, GL_RGBA32F, width, height);
-  GLuint program = afm ? afmProgram(scene.quality.coefficients).name() : dualProgram_.name();
+  GLuint program = afm ? afmProgram(scene.quality.map, scene.quality.coefficients).name() : dualProgram_.name();
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   if (afm)
     for (std::size_t i = 0; i < maps.size(); ++i) {
-      glBindTextureUnit(GLuint(2 + i), maps[i]->coefficients.name());
+      glBindTextureUnit(GLuint(2 + i), maps[i]->attenuation.name());
       glBindTextureUnit(GLuint(2 + kMaxLights + i), maps[i]->shadow.name());
     }
   glm::dvec3 right = glm::cross(camera.forward, camera.up);

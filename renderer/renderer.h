@@ -63,7 +63,8 @@ struct LightGpu {
   glm::vec4 map;
 };
 
-// How the AFM represents each light ray's attenuation (docs/STABILITY.md compares them).
+// How the DCT map (MapKind::Dct) represents each light ray's attenuation (docs/STABILITY.md
+// compares them).
 enum class MapBasis { OpticalDepth, Transmittance };  // the function the cosines fit
 enum class MapWindow {
   None,      // the plain truncated series
@@ -106,9 +107,12 @@ struct GpuVolume {
 // One light's attenuation map (and shadow map when the scene has solids). It depends on the
 // volume, grid, light geometry, density scale, solids and map parameters only: lightMapKey.
 struct LightMap {
-  Texture coefficients;  // 2D array, RGBA32F: per face (Kstart, Kcut, tau, sigma at Kcut), warp knots, coefficients/4 layers
+  // 2D array, per face: levels, coefficients/4 layers of RGBA16 (shaders/levels.glsl); dct,
+  // RGBA32F (Kstart, Kcut, tau, sigma at Kcut), warp knots, coefficients/4 layers.
+  Texture attenuation;
   Texture shadow;        // 2D array, R32F, one layer per face; empty without solids
   LightGpu projection;   // radiance left zero: it does not change the map
+  MapKind kind = MapKind::Levels;
   int coefficientCount = 0;
   MapBasis basis = MapBasis::OpticalDepth;
   std::uint64_t bytes = 0;
@@ -143,14 +147,17 @@ class Renderer {
   Image renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times) const;
 
  private:
-  // The light and afm camera programs are compiled per coefficient count (a compile-time
-  // constant, so their loops unroll into registers), on first use.
-  const Program& lightProgram(int coefficients) const;
-  const Program& afmProgram(int coefficients) const;
+  // The light and afm camera programs are compiled per map kind and coefficient count (a
+  // compile-time constant, so their loops unroll into registers), on first use.
+  using ProgramKey = std::pair<MapKind, int>;
+  const Program& lightProgram(MapKind kind, int coefficients) const;
+  const Program& afmProgram(MapKind kind, int coefficients) const;
+  void buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
+  void buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
 
   std::string defines_;
   Program shadowProgram_, dualProgram_;
-  mutable std::map<int, Program> lightPrograms_, afmPrograms_;
+  mutable std::map<ProgramKey, Program> lightPrograms_, afmPrograms_;
 };
 
 }  // namespace haze

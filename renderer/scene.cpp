@@ -209,6 +209,7 @@ Quality readQuality(const json& value) {
   if (q.coefficients % 4 != 0) bad("quality.coefficients", "must be a multiple of 4");
   q.lightSteps = r.integer("light_steps", q.lightSteps, 1, Limits::kMaxSteps);
   q.viewSteps = r.integer("view_steps", q.viewSteps, 1, Limits::kMaxSteps);
+  q.map = r.choice("map", "levels", {"levels", "dct"}) == "dct" ? MapKind::Dct : MapKind::Levels;
   r.finish();
   return q;
 }
@@ -238,6 +239,8 @@ Quality qualityPreset(const std::string& name, const std::string& field) {
   if (name == "final") return {"final", 512, 32, 256, 384};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
+
+const char* mapKindName(MapKind kind) { return kind == MapKind::Dct ? "dct" : "levels"; }
 
 Scene parseScene(const json& value) {
   ObjectReader r(value, "");

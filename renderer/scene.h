@@ -49,16 +49,26 @@ struct Solid {
   glm::dvec3 albedo{0.5};
 };
 
+// How each AFM texel stores its light ray's attenuation (docs/RENDERING.md; chosen in
+// docs/STABILITY.md). `coefficients` is the number of values stored per texel either way.
+enum class MapKind {
+  Levels,  // depths where transmittance crosses fixed fractions of its range (16-bit values)
+  Dct,     // the seed's cosine series of optical depth (32-bit values)
+};
+
+// Values come from qualityPreset, the one table of presets.
 struct Quality {
-  std::string preset = "preview";
-  int mapSize = 512;
-  int coefficients = 16;
-  int lightSteps = 128;
-  int viewSteps = 128;
+  std::string preset;
+  int mapSize = 0;
+  int coefficients = 0;
+  int lightSteps = 0;
+  int viewSteps = 0;
+  MapKind map = MapKind::Levels;
 };
 
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.
 Quality qualityPreset(const std::string& name, const std::string& field = "quality");
+const char* mapKindName(MapKind kind);
 
 enum class Method { Afm, Dual };
 
@@ -88,7 +98,7 @@ struct Scene {
   double anisotropy = 0;
   glm::dvec3 background{0};
   std::vector<Solid> solids;
-  Quality quality;
+  Quality quality = qualityPreset("preview");
   Method method = Method::Afm;
   Output output;
 };

@@ -9,6 +9,7 @@
 // albedo (1 - e^(-sigma dt)) when tau_l is constant, and stays right in media so dense that
 // the light is extinguished within one step (the lit skin of the medium).
 #include "common.glsl"
+#include "levels.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(rgba32f, binding = 0) uniform writeonly image2D outImage;
@@ -38,6 +39,17 @@ float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
 #ifdef METHOD_AFM
 layout(binding = 2) uniform sampler2DArray lightMaps[MAX_LIGHTS];
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAX_LIGHTS];
+
+#ifdef CHANNELS
+// Optical depth from x toward light i, read from its levels map (0 outside it).
+float lightOpticalDepth(int i, vec3 x) {
+  LightData L = lights[i];
+  vec3 uvFace;
+  float s, texelWorld;
+  if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
+  return levelsOpticalDepth(lightMaps[i], uvFace, s, L.map.w);
+}
+#else
 
 // Light transmittance at depth s reconstructed from one map texel: 1 before Kstart, the cosine
 // series on [Kstart, Kcut] (in the warped u), then optical depth continuing straight at the extinction found at Kcut.
@@ -75,6 +87,7 @@ float lightOpticalDepth(int i, vec3 x) {
   }
   return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
 }
+#endif
 
 // Visibility of light i through the solids: the shadow map inside its footprint, an exact
 // ray cast outside it. Surface points (normal != 0) look up a texel and a half off the surface.

@@ -23,7 +23,7 @@ struct LightData {
   mat4 lightFromLocal;  // light frame: +z along the light's travel (ortho) or the frustum axis
   mat4 localFromLight;
   vec4 ortho;           // xy: min corner of the ortho window; zw: its size
-  vec4 map;             // x: ortho near depth; y: map size; z: 1 if the series is transmittance; w: unused
+  vec4 map;             // x: ortho near depth; y: map size; z: 1 if the series is transmittance; w: depth range
 };
 layout(std430, binding = 0) readonly buffer Lights { LightData lights[]; };
 

@@ -1,0 +1,119 @@
+// AFM light pass for the levels map (shaders/levels.glsl): per texel, march the light ray
+// through the medium box, find where the medium starts and ends and the optical depth it
+// reaches, then march again recording where T crosses each level. Extinction is taken
+// constant over each light step (its midpoint value), so tau is linear within a step and the
+// crossings are exact under that assumption. A second dispatch (fillPass) gives texels
+// whose ray misses the medium the mean knots of their non-empty neighbours: their T is 1
+// either way, but bilinear blending at the medium's silhouette then moves knots sideways
+// instead of toward an arbitrary depth.
+#include "common.glsl"
+#include "levels.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(rgba16, binding = 0) uniform image2DArray mapImage;
+
+uniform int lightIndex;
+uniform int lightSteps;
+uniform int fillPass;
+
+void store(ivec3 texel, int base, float channels[CHANNELS]) {
+  for (int l = 0; l < LEVEL_LAYERS; ++l)
+    imageStore(mapImage, ivec3(texel.xy, base + l),
+               clamp(vec4(channels[4 * l], channels[4 * l + 1], channels[4 * l + 2], channels[4 * l + 3]), 0.0, 1.0));
+}
+
+void fillEmpty(ivec3 texel, int base, int size) {
+  if (imageLoad(mapImage, ivec3(texel.xy, base)).z > 0.0) return;
+  float channels[CHANNELS];
+  for (int c = 0; c < CHANNELS; ++c) channels[c] = 0.0;
+  float found = 0.0;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      ivec2 q = texel.xy + ivec2(dx, dy);
+      if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, ivec2(size)))) continue;
+      if (imageLoad(mapImage, ivec3(q, base)).z <= 0.0) continue;
+      found += 1.0;
+      for (int l = 0; l < LEVEL_LAYERS; ++l) {
+        vec4 v = imageLoad(mapImage, ivec3(q, base + l));
+        for (int k = 0; k < 4; ++k) channels[4 * l + k] += v[k];
+      }
+    }
+  if (found == 0.0) return;
+  for (int c = 0; c < CHANNELS; ++c) channels[c] /= found;
+  channels[2] = 0.0;  // still no attenuation: only the knots' depths are borrowed
+  store(texel, base, channels);
+}
+
+void main() {
+  LightData L = lights[lightIndex];
+  ivec3 texel = ivec3(gl_GlobalInvocationID);
+  int size = int(L.map.y);
+  if (texel.x >= size || texel.y >= size) return;
+  int base = texel.z * LEVEL_LAYERS;
+  if (fillPass == 1) {
+    fillEmpty(texel, base, size);
+    return;
+  }
+
+  float channels[CHANNELS];
+  for (int c = 0; c < CHANNELS; ++c) channels[c] = 0.0;
+  vec3 o, d;
+  texelRay(L, texel, o, d);
+  vec2 box = boxInterval(o, d);
+  // Perspective rays start at the light; ortho rays at the near plane (all of the box is ahead).
+  float kin = L.params.z == 0.0 ? box.x : max(box.x, 0.0);
+  float kout = box.y;
+  if (!(kout > kin)) {
+    store(texel, base, channels);
+    return;
+  }
+  vec3 ov = (voxelFromLocal * vec4(o, 1.0)).xyz;
+  vec3 dv = mat3(voxelFromLocal) * d;
+  float dt = (kout - kin) / float(lightSteps);
+
+  // 1. Kstart (the first step with medium), Kend (the end of the last one, or where tau
+  // reaches TAU_CUT) and the optical depth reached there.
+  float tau = 0.0, kstart = -1.0, kend = kin;
+  int first = 0;
+  for (int m = 0; m < lightSteps; ++m) {
+    float dtau = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
+    if (!(dtau > 0.0)) continue;
+    if (kstart < 0.0) {
+      kstart = kin + float(m) * dt;
+      first = m;
+    }
+    if (tau + dtau >= TAU_CUT) {
+      kend = kin + (float(m) + (TAU_CUT - tau) / dtau) * dt;
+      tau = TAU_CUT;
+      break;
+    }
+    tau += dtau;
+    kend = kin + float(m + 1) * dt;
+  }
+  float absorbed = 1.0 - exp(-tau);
+  if (kstart < 0.0 || !(absorbed > 0.0)) {
+    store(texel, base, channels);
+    return;
+  }
+
+  // 2. The depth of each knot j = 1 .. N - 1, where tau reaches -ln(1 - (j / N) A).
+  float depthScale = 1.0 / L.map.w;
+  channels[0] = kstart * depthScale;
+  channels[1] = kend * depthScale;
+  channels[2] = absorbed;
+  for (int c = 3; c < CHANNELS; ++c) channels[c] = channels[1];  // knots the sums miss by rounding
+  int j = 1;
+  float tauKnot = -log(1.0 - absorbed / float(LEVELS));
+  float tauBefore = 0.0;
+  for (int m = first; m < lightSteps && j < LEVELS; ++m) {
+    float dtau = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
+    float tauAfter = tauBefore + dtau;
+    while (j < LEVELS && tauAfter >= tauKnot) {
+      channels[j + 2] = (kin + (float(m) + (tauKnot - tauBefore) / dtau) * dt) * depthScale;
+      ++j;
+      tauKnot = -log(1.0 - float(j) / float(LEVELS) * absorbed);
+    }
+    tauBefore = tauAfter;
+  }
+  store(texel, base, channels);
+}
