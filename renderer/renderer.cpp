@@ -59,8 +59,7 @@ Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume) {
 LightGpu lightBasics(const Light& light, const GpuVolume& volume) {
   LightGpu g{};
   g.radiance = glm::vec4(glm::vec3(light.color * light.intensity), float(int(light.type)));
-  double rMin = 0.5 * volume.minVoxelWorld;  // 1/r^2 is capped inside half a voxel of a point light
-  g.position = glm::vec4(glm::vec3(light.position - volume.originWorld), float(rMin * rMin));
+  g.position = glm::vec4(glm::vec3(light.position - volume.originWorld), 0.0f);
   g.direction = glm::vec4(glm::vec3(light.direction), float(std::cos(glm::radians(light.innerDeg))));
   g.params = glm::vec4(float(std::cos(glm::radians(light.outerDeg))), 1, 0, 1);
   return g;

@@ -131,6 +131,35 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
 }
 #endif
 
+// The mean over the view step [s0, s1] (ray entry + s dir) of E(x) p(cos theta) for point or
+// spot light i, without any clamp of r. Seen from the light, a point at angle phi along the
+// ray has r = d / cos(phi) and dt = d dphi / cos^2(phi), so the inverse square integrates
+// exactly: int dt / r^2 = (phi1 - phi0) / d. The phase function and the cone, which also
+// vary fast near the light, are integrated in phi by 3-point Gauss-Legendre. A ray through
+// the light point itself (d = 0) takes d = sceneEpsilon, so it stays finite.
+vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
+  LightData L = lights[i];
+  vec3 rel = L.position.xyz - entry;
+  float tClosest = dot(rel, dir);
+  vec3 toLightPerp = rel - tClosest * dir;  // from the ray's closest point to the light
+  float d = max(length(toLightPerp), sceneEpsilon);
+  float a = (s0 - tClosest) / d, b = (s1 - tClosest) / d;
+  // atan(b) - atan(a) without cancellation when both are large and alike.
+  float dPhi = a * b > -1.0 ? atan((b - a) / (1.0 + a * b)) : atan(b) - atan(a);
+  float phiMid = atan(a) + 0.5 * dPhi;
+  const float NODE = 0.7745966692, W_OUTER = 5.0 / 18.0, W_CENTRE = 8.0 / 18.0;
+  vec3 nPerp = toLightPerp / d;
+  float angular = 0.0;
+  for (int q = -1; q <= 1; ++q) {
+    float phi = phiMid + float(q) * NODE * 0.5 * dPhi;
+    vec3 travel = sin(phi) * dir - cos(phi) * nPerp;  // the light's direction at that point
+    float weight = q == 0 ? W_CENTRE : W_OUTER;
+    float cone = int(L.radiance.w) == 2 ? spotCone(L, travel) : 1.0;
+    angular += weight * cone * henyeyGreenstein(dot(travel, -dir), anisotropy);
+  }
+  return L.radiance.rgb * (dPhi / d) * angular / (s1 - s0);
+}
+
 // (1 - e^-u) / u, stable near 0.
 float phi(float u) {
   return abs(u) < 1e-3 ? 1.0 - 0.5 * u + u * u / 6.0 : (1.0 - exp(-u)) / u;
@@ -239,9 +268,11 @@ void main() {
       float u = max(sigma * dt + (tauEnd - tauStart[i]), -TAU_MAX);
       float stepWeight = sigma * dt * exp(-tauStart[i]) * phi(u);
       tauStart[i] = tauEnd;
-      if (all(equal(E, vec3(0.0)))) continue;
-      inScatter += E * henyeyGreenstein(dot(-toLight, -dir), anisotropy) * stepWeight *
-                   lightVisibility(i, x, vec3(0.0), toLight, distance);
+      // E p over the step: at its midpoint for a sun, integrated along it for a point light.
+      vec3 lit = int(lights[i].radiance.w) == 0 ? E * henyeyGreenstein(dot(-toLight, -dir), anisotropy)
+                                                : pointLightStep(i, entry, dir, s, s + dt);
+      if (all(equal(lit, vec3(0.0)))) continue;
+      inScatter += lit * stepWeight * lightVisibility(i, x, vec3(0.0), toLight, distance);
     }
     haveStart = true;
     radiance += viewT * albedo * inScatter;

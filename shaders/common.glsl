@@ -17,7 +17,7 @@ uniform float sceneEpsilon;   // world length far below any feature (1e-5 of the
 
 struct LightData {
   vec4 radiance;        // rgb: color * intensity; w: type (0 directional, 1 point, 2 spot)
-  vec4 position;        // xyz: local position; w: squared minimum distance for 1/r^2
+  vec4 position;        // xyz: local position; w: unused
   vec4 direction;       // xyz: travel direction or spot axis; w: cos inner
   vec4 params;          // x: cos outer; y: faces (1 or 6); z: 1 if perspective; w: tan(half fov)
   mat4 lightFromLocal;  // light frame: +z along the light's travel (ortho) or the frustum axis
@@ -37,6 +37,12 @@ uniform int solidCount;
 
 float sigmaAtVoxel(vec3 v) {
   return densityScale * texture(densityTex, (v + 0.5) / volumeDims).r;
+}
+
+// The largest extinction in the empty-space block holding voxel position v.
+float blockMaxSigma(vec3 v) {
+  ivec3 blocks = textureSize(blockMaxTex, 0);
+  return densityScale * texelFetch(blockMaxTex, clamp(ivec3(floor(v / float(BLOCK))), ivec3(0), blocks - 1), 0).r;
 }
 
 // Ray (local origin o, unit direction d) against the medium box: (tNear, tFar), empty if tNear >= tFar.
@@ -99,6 +105,12 @@ float solidHit(vec3 o, vec3 d, float tMin, float tMax, out vec3 normal, out vec3
   return best;
 }
 
+// Spot cone factor of light L for the unit direction `travel` from the light toward x.
+float spotCone(LightData L, vec3 travel) {
+  float cosInner = L.direction.w, cosOuter = L.params.x, cosAngle = dot(L.direction.xyz, travel);
+  return cosInner > cosOuter ? smoothstep(cosOuter, cosInner, cosAngle) : step(cosOuter, cosAngle);
+}
+
 // Light i as seen from x: unit direction toward the light, arriving radiance scale E, distance.
 vec3 lightArrival(int i, vec3 x, out vec3 toLight, out float distance) {
   LightData L = lights[i];
@@ -112,12 +124,8 @@ vec3 lightArrival(int i, vec3 x, out vec3 toLight, out float distance) {
   float r2 = dot(offset, offset);
   distance = sqrt(r2);
   toLight = distance > 0.0 ? offset / distance : vec3(0.0, 0.0, 1.0);
-  vec3 E = L.radiance.rgb / max(r2, L.position.w);
-  if (type == 2) {
-    float cosAngle = dot(L.direction.xyz, -toLight);
-    float cosInner = L.direction.w, cosOuter = L.params.x;
-    E *= cosInner > cosOuter ? smoothstep(cosOuter, cosInner, cosAngle) : step(cosOuter, cosAngle);
-  }
+  vec3 E = L.radiance.rgb / max(r2, sceneEpsilon * sceneEpsilon);  // finite at the light point itself
+  if (type == 2) E *= spotCone(L, -toLight);
   return E;
 }
 

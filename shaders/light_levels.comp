@@ -1,8 +1,8 @@
 // AFM light pass for the levels map (shaders/levels.glsl): per texel, march the light ray
 // through the medium box, find where the medium starts and ends and the optical depth it
 // reaches, then march again recording where T crosses each level. Extinction is taken
-// constant over each light step (its midpoint value), so tau is linear within a step and the
-// crossings are exact under that assumption. A second dispatch (fillPass) gives texels
+// constant over each light step (its midpoint value; stiff steps are split), so tau is linear
+// within a step and the crossings are exact under that assumption. A second dispatch (fillPass) gives texels
 // whose ray misses the medium the mean knots of their non-empty neighbours: their T is 1
 // either way, but bilinear blending at the medium's silhouette then moves knots sideways
 // instead of toward an arbitrary depth.
@@ -71,49 +71,55 @@ void main() {
   vec3 dv = mat3(voxelFromLocal) * d;
   float dt = (kout - kin) / float(lightSteps);
 
-  // 1. Kstart (the first step with medium), Kend (the end of the last one, or where tau
-  // reaches TAU_CUT) and the optical depth reached there.
-  float tau = 0.0, kstart = -1.0, kend = kin;
-  int first = 0;
-  for (int m = 0; m < lightSteps; ++m) {
-    float dtau = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
-    if (!(dtau > 0.0)) continue;
-    if (kstart < 0.0) {
-      kstart = kin + float(m) * dt;
-      first = m;
-    }
-    if (tau + dtau >= TAU_CUT) {
-      kend = kin + (float(m) + (TAU_CUT - tau) / dtau) * dt;
-      tau = TAU_CUT;
-      break;
-    }
-    tau += dtau;
-    kend = kin + float(m + 1) * dt;
-  }
-  float absorbed = 1.0 - exp(-tau);
-  if (kstart < 0.0 || !(absorbed > 0.0)) {
-    store(texel, base, channels);
-    return;
-  }
-
-  // 2. The depth of each knot j = 1 .. N - 1, where tau reaches -ln(1 - (j / N) A).
+  // Two marches over the same samples. Pass 0: Kstart (the first sample with medium), Kend
+  // (the end of the last one, or where tau reaches TAU_CUT) and the optical depth reached.
+  // Pass 1: the depth of each knot j = 1 .. N - 1, where tau reaches -ln(1 - (j / N) A).
+  // A step whose optical depth could exceed STIFF_STEP is marched in SUBSTEPS parts, so a
+  // medium that extinguishes the light within a step still gets its knots where they are.
+  const float STIFF_STEP = 0.25;
+  const int SUBSTEPS = 16;
+  float kstart = -1.0, kend = kin, absorbed = 0.0;
   float depthScale = 1.0 / L.map.w;
-  channels[0] = kstart * depthScale;
-  channels[1] = kend * depthScale;
-  channels[2] = absorbed;
-  for (int c = 3; c < CHANNELS; ++c) channels[c] = channels[1];  // knots the sums miss by rounding
   int j = 1;
-  float tauKnot = -log(1.0 - absorbed / float(LEVELS));
-  float tauBefore = 0.0;
-  for (int m = first; m < lightSteps && j < LEVELS; ++m) {
-    float dtau = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
-    float tauAfter = tauBefore + dtau;
-    while (j < LEVELS && tauAfter >= tauKnot) {
-      channels[j + 2] = (kin + (float(m) + (tauKnot - tauBefore) / dtau) * dt) * depthScale;
-      ++j;
-      tauKnot = -log(1.0 - float(j) / float(LEVELS) * absorbed);
+  float tauKnot = 0.0;
+  for (int pass = 0; pass < 2; ++pass) {
+    float tauBefore = 0.0;
+    bool done = false;
+    for (int m = 0; m < lightSteps && !done; ++m) {
+      float coarse = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
+      // Stiff: the blocks at either end of the step could extinguish the light within it
+      // (the midpoint alone can miss a dense front in the step's far half).
+      float stiffest = max(blockMaxSigma(ov + (kin + float(m) * dt) * dv), blockMaxSigma(ov + (kin + float(m + 1) * dt) * dv));
+      int parts = stiffest * dt > STIFF_STEP ? SUBSTEPS : 1;
+      float subDt = dt / float(parts);
+      for (int n = 0; n < parts && !done; ++n) {
+        float start = kin + float(m) * dt + float(n) * subDt;
+        float dtau = parts == 1 ? coarse : sigmaAtVoxel(ov + (start + 0.5 * subDt) * dv) * subDt;
+        if (!(dtau > 0.0)) continue;
+        float tauAfter = tauBefore + dtau;
+        if (pass == 0) {
+          if (kstart < 0.0) kstart = start;
+          done = tauAfter >= TAU_CUT;
+          kend = done ? start + (TAU_CUT - tauBefore) / dtau * subDt : start + subDt;
+        } else {
+          while (j < LEVELS && tauAfter >= tauKnot) {
+            channels[j + 2] = (start + (tauKnot - tauBefore) / dtau * subDt) * depthScale;
+            ++j;
+            tauKnot = -log(1.0 - float(j) / float(LEVELS) * absorbed);
+          }
+          done = j >= LEVELS;
+        }
+        tauBefore = min(tauAfter, TAU_CUT);
+      }
     }
-    tauBefore = tauAfter;
+    if (pass == 1) break;
+    absorbed = 1.0 - exp(-tauBefore);
+    if (kstart < 0.0 || !(absorbed > 0.0)) break;
+    channels[0] = kstart * depthScale;
+    channels[1] = kend * depthScale;
+    channels[2] = absorbed;
+    for (int c = 3; c < CHANNELS; ++c) channels[c] = channels[1];  // knots the sums miss by rounding
+    tauKnot = -log(1.0 - absorbed / float(LEVELS));
   }
   store(texel, base, channels);
 }

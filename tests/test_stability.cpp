@@ -42,7 +42,8 @@ Light pointLight(glm::dvec3 position, double intensity = 1) {
 // Returns afm's relative RMSE against dual at the same quality: the difference the map makes.
 // `boundError` false: the case is too stiff for both methods at draft quality (issue 4's
 // stability work); only validity is checked and the errors are printed.
-double checkBoth(const std::filesystem::path& file, Scene scene, const std::string& name, bool boundError = true) {
+double checkBoth(const std::filesystem::path& file, Scene scene, const std::string& name, bool boundError = true,
+                 double dualFactor = 1.25) {
   scene.method = Method::Afm;
   Image afm = renderFile(file, scene);
   scene.method = Method::Dual;
@@ -57,7 +58,7 @@ double checkBoth(const std::filesystem::path& file, Scene scene, const std::stri
   std::cout << name << ": relative RMSE of afm against dual " << error << "; against fine dual: afm " << afmError
             << ", dual " << dualError << "\n";
   if (boundError) {
-    EXPECT_LE(afmError, 1.25 * dualError + 0.03) << name;
+    EXPECT_LE(afmError, dualFactor * dualError + 0.03) << name;
   }
   if (testing::Test::HasFailure() || envFlag("HAZE_SAVE_IMAGES")) saveImages("stability-" + name, afm, &dual);
   return error;
@@ -68,8 +69,12 @@ TEST(Stability, VeryDenseMedium) {
   scene.densityScale = 1e4;
   // Only the lit skin of the cube scatters, far thinner than a step: the coarse light march
   // and the map's cut each approximate it differently, so only the check against the
-  // reference applies.
-  checkBoth(cube(16, 1.0 / 16), scene, "dense");
+  // reference applies. The levels map is 1.5x as far from it as dual here (docs/STABILITY.md:
+  // 1.01 against dual's 0.66; the DCT, 0.45): its knots crowd into the skin, but the view
+  // step across the skin sees the light's tau only at its ends.
+  checkBoth(cube(16, 1.0 / 16), scene, "dense", true, 1.6);
+  scene.quality.map = MapKind::Dct;
+  checkBoth(cube(16, 1.0 / 16), scene, "dense-dct");
 }
 
 TEST(Stability, ExtremeAnisotropy) {
@@ -314,10 +319,10 @@ TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
       {"light inside", cube(16, 1.0 / 16), inside, 20},
   };
   const Renderer& haze = renderer();  // creates the context the second renderer needs
-  Renderer plain;                     // the series without warp or window, for contrast
+  Renderer plain;                     // the DCT series without warp or window, for contrast
   plain.tuning.map.warp = false;
   plain.tuning.map.window = MapWindow::None;
-  double plainWorst = 0;
+  double plainWorst = 0, levelsWorst = 0;
   for (const Stiff& c : cases) {
     Volume volume = loadVolume(c.file);
     GpuVolume gpu = haze.upload(volume);
@@ -328,16 +333,24 @@ TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
       scene.lights = {c.light};
       scene.densityScale = c.densityScale;
       PassTimes times;
+      MapReport levels = analyseLightMap(haze.buildLightMap(gpu, scene, 0, times));
+      scene.quality.map = MapKind::Dct;
       MapReport report = analyseLightMap(haze.buildLightMap(gpu, scene, 0, times));
       MapReport before = analyseLightMap(plain.buildLightMap(gpu, scene, 0, times));
-      std::cout << c.name << ", " << preset << ": largest rise " << report.maxRise << " (plain series "
-                << before.maxRise << "), mean " << report.meanRise << " over " << report.rays << " rays\n";
+      std::cout << c.name << ", " << preset << ": largest rise, levels " << levels.maxRise << ", dct "
+                << report.maxRise << " (plain series " << before.maxRise << "), mean " << report.meanRise
+                << " over " << report.rays << " rays\n";
+      EXPECT_GT(levels.rays, 0u) << c.name;
       EXPECT_GT(report.rays, 0u) << c.name;
+      EXPECT_LE(levels.maxRise, 0.01) << c.name << ", " << preset;
+      EXPECT_EQ(levels.rangeViolations, 0u) << c.name << ", " << preset;
       EXPECT_LE(report.maxRise, 0.05) << c.name << ", " << preset;
       plainWorst = std::max(plainWorst, before.maxRise);
+      levelsWorst = std::max(levelsWorst, levels.maxRise);
     }
   }
   EXPECT_GT(plainWorst, 0.1) << "the plain series should ring on these cases";
+  std::cout << "levels: largest rise " << levelsWorst << "\n";
 }
 
 }  // namespace
