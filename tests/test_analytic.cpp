@@ -158,3 +158,49 @@ TEST(Analytic, ZeroDensityScaleRendersExactlyTheBackground) {
 
 }  // namespace
 }  // namespace haze::test
+
+namespace haze::test {
+namespace {
+
+// A point light inside a thin homogeneous cube, a view ray passing a fraction of a voxel from
+// it: SPEC §1's E = I / r^2 with no clamp of r. With sigma L << 1 both transmittances are ~1,
+// so the pixel is sigma_s I / (4 pi) * int dt / r^2 = sigma_s I / (4 pi d) (phi1 - phi0), phi
+// the angle seen from the light. A clamp of r at half a voxel would take most of it away.
+TEST(Analytic, PointLightNextToTheViewRayIsIntegratedExactly) {
+  const int n = 32;
+  const double h = 1.0 / 32, sigma = 1e-3, albedo = 0.9;
+  auto file = homogeneousCube(n, h);
+  const glm::dvec3 light(0.5 - 0.5 * h, 0.5 - 0.5 * h, 0.5 - 0.5 * h);  // the cube's centre
+  for (double d : {0.3 * h, 0.01 * h}) {
+    for (Method method : {Method::Afm, Method::Dual}) {
+      Scene scene;
+      scene.method = method;
+      scene.densityScale = sigma;
+      scene.albedo = glm::dvec3(albedo);
+      Light point;
+      point.type = LightType::Point;
+      point.position = light;
+      point.intensity = 1;
+      scene.lights = {point};
+      Camera camera;
+      camera.position = light + glm::dvec3(d, 0, 4.0);  // the one pixel's ray runs along -z at distance d
+      camera.forward = {0, 0, -1};
+      camera.fovYDeg = 1e-3;
+      scene.camera = camera;
+      scene.quality = qualityPreset("preview");
+      scene.output.width = scene.output.height = 1;
+      Image image = renderFile(file, scene);
+      // The ray crosses the medium (the voxel-centre box, ramps aside) from z = 1 - h to 0.
+      double zIn = 1 - 1.0 * h, zOut = 0;
+      double phi1 = std::atan((zIn - light.z) / d), phi0 = std::atan((zOut - light.z) / d);
+      double expected = albedo * sigma / (4 * kPi * d) * (phi1 - phi0);
+      double actual = image.at(0, 0, 0);
+      std::cout << methodName(method) << ", d = " << d / h << " voxel: " << actual << " (expected " << expected
+                << ")\n";
+      EXPECT_NEAR(actual, expected, 0.01 * expected) << methodName(method) << ", d = " << d / h << " voxel";
+    }
+  }
+}
+
+}  // namespace
+}  // namespace haze::test
