@@ -1,6 +1,7 @@
 // GL object deleters, creation helpers and the shader builder; see gl.h.
 #include "gl.h"
 
+#include <cstdio>
 #include <regex>
 #include <string>
 
@@ -27,8 +28,11 @@ Buffer createBuffer(GLsizeiptr bytes, const void* data, GLbitfield flags) {
 
 void checkGl(const char* what) {
   GLenum status = glGetError();
-  if (status != GL_NO_ERROR)
-    throw Error(ErrorCode::Internal, "", std::string("OpenGL error 0x") + std::to_string(status) + " in " + what);
+  if (status != GL_NO_ERROR) {
+    char code[16];
+    std::snprintf(code, sizeof code, "0x%04X", unsigned(status));
+    throw Error(ErrorCode::Internal, "", std::string("OpenGL error ") + code + " in " + what);
+  }
 }
 
 namespace {

@@ -509,7 +509,11 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   // iterations (llvmpipe stops a shader's loops after 65535 in all; see camera.comp).
   constexpr long kLoopBudget = 32768;
   const long lightLoops = long(scene.lights.size()), solidLoops = long(scene.solids.size());
-  const long perStep = afm ? 1 + lightLoops * (6 + solidLoops)
+  // Loops per light lookup, counted as if none unrolled: the levels search runs over every
+  // layer and channel; the DCT's series, 6. Point lights add the 3-node quadrature.
+  const long layers = scene.quality.coefficients / 4;
+  const long lookupLoops = scene.quality.map == MapKind::Dct ? 6 : 2 + 5 * layers;
+  const long perStep = afm ? 1 + lightLoops * (lookupLoops + 4 + solidLoops)
                            : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + solidLoops + 2);
   const int chunkIterations = int(std::max(1L, kLoopBudget / perStep));
   const int maxIterations = 2 * scene.quality.viewSteps + 16;  // each iteration advances >= half a step

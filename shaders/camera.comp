@@ -47,7 +47,8 @@ float lightOpticalDepth(int i, vec3 x) {
   vec3 uvFace;
   float s, texelWorld;
   if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
-  return levelsOpticalDepth(lightMaps[i], uvFace, s, L.map.w);
+  float transmittance = levelsLookup(lightMaps[i], uvFace, s, L.map.w);
+  return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
 }
 #else
 

@@ -55,6 +55,26 @@ TEST(Scene, QualityObjectOverridesItsPreset) {
   EXPECT_EQ(s.quality.mapSize, qualityPreset("draft").mapSize);
 }
 
+// A scene without "quality" renders at preview: the preset's values, not other defaults.
+TEST(Scene, MissingQualityIsThePreviewPresetsValues) {
+  for (const Quality& q : {parseSceneText(R"({"volume": "a"})").quality, Scene{}.quality}) {
+    const Quality preview = qualityPreset("preview");
+    EXPECT_EQ(q.preset, "preview");
+    EXPECT_EQ(q.mapSize, preview.mapSize);
+    EXPECT_EQ(q.coefficients, preview.coefficients);
+    EXPECT_EQ(q.lightSteps, preview.lightSteps);
+    EXPECT_EQ(q.viewSteps, preview.viewSteps);
+    EXPECT_EQ(q.map, MapKind::Levels);
+  }
+  EXPECT_EQ(qualityPreset("preview").mapSize, 256);
+  EXPECT_EQ(qualityPreset("preview").viewSteps, 192);
+}
+
+TEST(Scene, QualityMapChoosesTheRepresentation) {
+  EXPECT_EQ(parseSceneText(R"({"volume": "a", "quality": {"map": "dct"}})").quality.map, MapKind::Dct);
+  EXPECT_EQ(parseSceneText(R"({"volume": "a", "quality": {"map": "levels"}})").quality.map, MapKind::Levels);
+}
+
 TEST(Scene, CameraMatrixIsCameraToWorldLookingDownMinusZ) {
   // A camera at (1, 2, 3) turned 90 degrees about +Y: it looks down world -X.
   Scene s = parseSceneText(R"({"volume": "a", "camera": {"fov_y_deg": 30,
@@ -86,6 +106,7 @@ TEST(Scene, RefusalsNameTheField) {
             "solids[0].radius");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": "ultra"})"), "quality");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"coefficients": 10}})"), "quality.coefficients");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"map": "wavelets"}})"), "quality.map");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"view_steps": 100000}})"), "quality.view_steps");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"map_size": 8}})"), "quality.map_size");
   EXPECT_EQ(refusedField(R"({"volume": "a", "method": "pathtrace"})"), "method");
@@ -136,6 +157,7 @@ TEST(Scene, LightMapKeyHoldsWhatChangesTheMapAndNothingElse) {
   EXPECT_NE(key, keyAfter([](Scene& s) { s.solids.clear(); }));
   EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.mapSize = 128; }));
   EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.coefficients = 8; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.map = MapKind::Dct; }));
   EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.lightSteps = 7; }));
   Scene sun = base;
   sun.lights[0] = defaultLight();
