@@ -40,6 +40,7 @@ components:
               type: {type: string}
               class: {type: string}
               active_voxels: {type: integer}
+        emission_grids: {type: array, items: {type: string}, description: "the scalar fog grids that emission.grid may name"}
         world_bounds:
           type: object
           nullable: true

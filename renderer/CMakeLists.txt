@@ -7,7 +7,7 @@ haze_embed_shaders(embedded_shaders
   ${PROJECT_SOURCE_DIR}/shaders/camera.comp)
 
 add_library(haze_renderer STATIC
-  egl_context.cpp gl.cpp volume.cpp scene.cpp image.cpp renderer.cpp
+  egl_context.cpp gl.cpp volume.cpp scene.cpp image.cpp renderer.cpp blackbody.cpp
   ${embedded_shaders})
 target_include_directories(haze_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(haze_renderer

@@ -53,7 +53,8 @@ int main(int argc, char** argv) {
     if (volumePath.is_relative()) volumePath = scenePath.parent_path() / volumePath;
 
     haze::Stopwatch loadClock;
-    haze::Volume volume = haze::loadVolume(volumePath, scene.grid);
+    haze::Volume volume = haze::loadVolume(volumePath, scene.grid, haze::kDefaultMaxVolumeBytes,
+                                           scene.emission ? scene.emission->grid : "");
     double loadMs = loadClock.ms();
     for (const auto& warning : volume.warnings) std::cerr << "haze-render: warning: " << warning << "\n";
 
@@ -79,13 +80,19 @@ int main(int argc, char** argv) {
           {"total_ms", std::round(times.total() * 1000) / 1000},
           {"quality", {{"preset", q.preset}, {"map_size", q.mapSize}, {"coefficients", q.coefficients},
                        {"map", haze::mapKindName(q.map)}, {"light_steps", q.lightSteps}, {"view_steps", q.viewSteps}}},
+          {"emission", scene.emission ? nlohmann::ordered_json{{"grid", scene.emission->grid},
+                                                                {"mode", scene.emission->mode == haze::EmissionMode::Color
+                                                                             ? "color" : "blackbody"}}
+                                      : nlohmann::ordered_json(nullptr)},
           {"march", {{"rays", times.march.rays}, {"missed_box", times.march.missedBox},
                      {"samples", times.march.samples}, {"empty_skips", times.march.emptySkips},
                      {"early_stops", times.march.earlyStops}, {"surfaces", times.march.surfaces}}},
           {"image", {{"width", image.width}, {"height", image.height}, {"format", scene.output.format}}},
           {"volume", {{"grid", volume.gridName},
                       {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},
-                      {"active_voxels", volume.activeVoxels}}},
+                      {"active_voxels", volume.activeVoxels},
+                      {"max_density", volume.maxDensity},
+                      {"max_emission", volume.maxEmission}}},
           {"gpu", {{"platform", context.info().platform}, {"renderer", context.info().renderer},
                    {"version", context.info().version}}},
       };

@@ -2,6 +2,7 @@
 #include "renderer.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <tuple>
@@ -9,6 +10,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "blackbody.h"
 #include "error.h"
 
 namespace haze {
@@ -17,6 +19,9 @@ namespace {
 constexpr int kMaxLights = Limits::kMaxLights;  // sampler arrays in camera.comp
 static_assert(kMaxLights == 8, "camera.comp keeps the march state of 8 lights in two RGBA images");
 constexpr int kBlock = 8;                       // empty-space block edge, in voxels
+// Texture units: density, block maxima, light maps, shadow maps, emission, blackbody colours.
+constexpr int kEmissionUnit = 2 + 2 * kMaxLights;
+constexpr int kTextureUnits = kEmissionUnit + 2;
 
 struct SolidGpu {
   glm::vec4 a, b, albedo;
@@ -246,11 +251,26 @@ MapReport analyseLightMap(const LightMap& map) {
 Renderer::Renderer() {
   GLint units = 0;
   glGetIntegerv(GL_MAX_COMPUTE_TEXTURE_IMAGE_UNITS, &units);
-  if (units < 2 + 2 * kMaxLights)
+  if (units < kTextureUnits)
     throw Error(ErrorCode::GpuUnavailable, "", "the GL implementation offers " + std::to_string(units) +
-                                                   " compute texture units; Haze needs " + std::to_string(2 + 2 * kMaxLights));
+                                                   " compute texture units; Haze needs " + std::to_string(kTextureUnits));
   defines_ = "#define BLOCK " + std::to_string(kBlock) + "\n#define MAX_LIGHTS " + std::to_string(kMaxLights) +
-             "\n#define SHADOW_MAP_BINDING " + std::to_string(2 + kMaxLights) + "\n";
+             "\n#define SHADOW_MAP_BINDING " + std::to_string(2 + kMaxLights) +
+             "\n#define EMISSION_BINDING " + std::to_string(kEmissionUnit) +
+             "\n#define BLACKBODY_BINDING " + std::to_string(kEmissionUnit + 1) +
+             "\n#define BLACKBODY_MIN " + std::to_string(kBlackbodyMinKelvin) +
+             "\n#define BLACKBODY_MAX " + std::to_string(kBlackbodyMaxKelvin) + "\n";
+  std::vector<glm::vec4> colours(256);
+  for (std::size_t i = 0; i < colours.size(); ++i)
+    colours[i] = glm::vec4(glm::vec3(blackbodyColor(kBlackbodyMinKelvin + (kBlackbodyMaxKelvin - kBlackbodyMinKelvin) *
+                                                                            double(i) / double(colours.size() - 1))),
+                           1.0f);
+  blackbody_ = createTexture(GL_TEXTURE_1D);
+  glTextureStorage1D(blackbody_.name(), 1, GL_RGBA32F, GLsizei(colours.size()));
+  glTextureSubImage1D(blackbody_.name(), 0, 0, GLsizei(colours.size()), GL_RGBA, GL_FLOAT, colours.data());
+  glTextureParameteri(blackbody_.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(blackbody_.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(blackbody_.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   shadowProgram_ = buildComputeProgram("shadow_map.comp", defines_);
   dualProgram_ = buildComputeProgram("camera.comp", defines_ + "#define METHOD_DUAL 1\n");
 }
@@ -309,7 +329,10 @@ GpuVolume Renderer::upload(const Volume& volume) const {
     for (int z = 0; z < volume.dims.z; ++z)
       for (int y = 0; y < volume.dims.y; ++y)
         for (int x = 0; x < volume.dims.x; ++x) {
-          float d = volume.density[(std::size_t(z) * volume.dims.y + y) * volume.dims.x + x];
+          const std::size_t at = (std::size_t(z) * volume.dims.y + y) * volume.dims.x + x;
+          float d = volume.density[at];
+          // An emitting voxel keeps its block from being skipped, however thin the medium.
+          if (!volume.emission.empty() && volume.emission[at] > 0) d = std::max(d, 1e-30f);
           if (d == 0) continue;
           glm::ivec3 v(x, y, z);
           glm::ivec3 hi = glm::min(v / kBlock, gpu.blocks - 1);
@@ -340,6 +363,17 @@ GpuVolume Renderer::upload(const Volume& volume) const {
   glTextureParameteri(gpu.blockMax.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
   glTextureParameteri(gpu.blockMax.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   gpu.bytes = (std::uint64_t(gpu.dims.x) * gpu.dims.y * gpu.dims.z + blockMax.size()) * sizeof(float);
+  if (!gpu.empty && !volume.emission.empty()) {
+    gpu.emission = createTexture(GL_TEXTURE_3D);
+    glTextureStorage3D(gpu.emission.name(), 1, GL_R32F, gpu.dims.x, gpu.dims.y, gpu.dims.z);
+    glTextureSubImage3D(gpu.emission.name(), 0, 0, 0, 0, gpu.dims.x, gpu.dims.y, gpu.dims.z, GL_RED, GL_FLOAT,
+                        volume.emission.data());
+    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+      glTextureParameteri(gpu.emission.name(), wrap, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(gpu.emission.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(gpu.emission.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gpu.bytes += std::uint64_t(gpu.dims.x) * gpu.dims.y * gpu.dims.z * sizeof(float);
+  }
   checkGl("volume upload");
   return gpu;
 }
@@ -494,6 +528,17 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "blockCount", volume.blocks);
   set(program, "skipEmpty", tuning.skipEmpty ? 1 : 0);
   set(program, "earlyStop", tuning.earlyStop ? 1 : 0);
+  // Emission: only where the scene asks for it and the volume carries the grid.
+  // The caller loads the volume with the scene's emission grid (loadVolume's emissionGrid).
+  assert(!scene.emission || volume.empty || volume.emission.name() != 0);
+  const bool emits = scene.emission && volume.emission.name() != 0;
+  set(program, "emissionMode", !emits ? 0 : scene.emission->mode == EmissionMode::Color ? 1 : 2);
+  set(program, "emissionScale", emits && scene.emission->mode == EmissionMode::Color
+                                    ? glm::vec3(scene.emission->color * scene.emission->intensity)
+                                    : glm::vec3(emits ? float(scene.emission->intensity) : 0.0f));
+  set(program, "temperatureScale", emits ? float(scene.emission->temperatureScale) : 0.0f);
+  glBindTextureUnit(kEmissionUnit, emits ? volume.emission.name() : volume.density.name());
+  glBindTextureUnit(kEmissionUnit + 1, blackbody_.name());
   std::uint32_t zeroCounts[10] = {};  // camera.comp's Counts: five 64-bit counts as (low, high)
   Buffer counts = createBuffer(sizeof zeroCounts, zeroCounts);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, counts.name());

@@ -91,6 +91,7 @@ struct RenderTuning {
 // A volume resident on the GPU, in its local frame (world minus `originWorld`).
 struct GpuVolume {
   Texture density;
+  Texture emission;  // empty without an emission grid
   Texture blockMax;
   glm::ivec3 dims{1};
   glm::ivec3 blocks{1};
@@ -156,6 +157,7 @@ class Renderer {
   void buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
 
   std::string defines_;
+  Texture blackbody_;  // 1D, RGBA32F: blackbodyColor over [kBlackbodyMinKelvin, kBlackbodyMaxKelvin]
   Program shadowProgram_, dualProgram_;
   mutable std::map<ProgramKey, Program> lightPrograms_, afmPrograms_;
 };

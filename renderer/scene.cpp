@@ -214,6 +214,20 @@ Quality readQuality(const json& value) {
   return q;
 }
 
+Emission readEmission(const json& value) {
+  ObjectReader r(value, "emission");
+  Emission e;
+  r.require("grid");
+  e.grid = r.string("grid", "");
+  if (e.grid.empty()) bad("emission.grid", "must not be empty");
+  e.mode = r.choice("mode", "color", {"color", "blackbody"}) == "blackbody" ? EmissionMode::Blackbody : EmissionMode::Color;
+  e.color = r.vec3("color", {1, 1, 1}, 0, 1e12);
+  e.intensity = r.number("intensity", 1, 0, 1e12);
+  e.temperatureScale = r.number("temperature_scale", 1, 0, 1e6);
+  r.finish();
+  return e;
+}
+
 Output readOutput(const json& value) {
   ObjectReader r(value, "output");
   Output out;
@@ -271,6 +285,7 @@ Scene parseScene(const json& value) {
     if (solids.size() > Limits::kMaxSolids) bad("solids", "at most " + std::to_string(Limits::kMaxSolids) + " solids");
     for (size_t i = 0; i < solids.size(); ++i) scene.solids.push_back(readSolid(solids[i], "solids[" + std::to_string(i) + "]"));
   }
+  if (r.has("emission")) scene.emission = readEmission(r.get("emission"));
   if (r.has("quality")) scene.quality = readQuality(r.get("quality"));
   scene.method = r.choice("method", "afm", {"afm", "dual"}) == "dual" ? Method::Dual : Method::Afm;
   if (r.has("output")) scene.output = readOutput(r.get("output"));

@@ -70,6 +70,20 @@ struct Quality {
 Quality qualityPreset(const std::string& name, const std::string& field = "quality");
 const char* mapKindName(MapKind kind);
 
+// SPEC §1's emission: a second grid of the same file makes the medium emit radiance per unit
+// length j(x), seen along the view ray only.
+enum class EmissionMode {
+  Color,      // j = color * intensity * e(x)
+  Blackbody,  // j = intensity * B(temperature_scale * e(x)), B as Blender computes it (blackbody.h)
+};
+struct Emission {
+  std::string grid;
+  EmissionMode mode = EmissionMode::Color;
+  glm::dvec3 color{1};
+  double intensity = 1;
+  double temperatureScale = 1;  // kelvin per unit of the grid's value
+};
+
 enum class Method { Afm, Dual };
 
 struct Output {
@@ -98,6 +112,7 @@ struct Scene {
   double anisotropy = 0;
   glm::dvec3 background{0};
   std::vector<Solid> solids;
+  std::optional<Emission> emission;  // absent: no emission, and nothing spent on it
   Quality quality = qualityPreset("preview");
   Method method = Method::Afm;
   Output output;

@@ -33,10 +33,13 @@ struct Volume {
   glm::dmat4 worldFromIndex{1.0};        // the grid's affine transform
   std::vector<float> density;            // negative values stored as 0
   float maxDensity = 0;
+  std::string emissionGrid;              // empty: no emission grid was asked for
+  std::vector<float> emission;           // the emission grid on the same block (empty without one)
+  float maxEmission = 0;
   std::uint64_t activeVoxels = 0;        // leaf voxels plus voxels covered by active tiles
   std::vector<std::string> warnings;
 
-  bool empty() const { return maxDensity <= 0; }
+  bool empty() const { return maxDensity <= 0 && maxEmission <= 0; }
   // The world-space corners of the padded block's voxel-centre box [indexMin, indexMin+dims-1].
   std::vector<glm::dvec3> worldCorners() const;
   // The axis-aligned world box around worldCorners() (min, max).
@@ -44,8 +47,10 @@ struct Volume {
 };
 
 // gridName empty: "density", else the first scalar float grid that is not a level set.
-// Throws Error(InvalidVolume / VolumeTooLarge / NotFound) naming the file and the reason.
+// emissionGrid: a second grid sampled onto the same block (through its own transform; the
+// block covers both grids' active boxes). Throws Error(InvalidVolume / VolumeTooLarge /
+// NotFound) naming the file and the reason.
 Volume loadVolume(const std::filesystem::path& file, const std::string& gridName = "",
-                  std::uint64_t maxBytes = kDefaultMaxVolumeBytes);
+                  std::uint64_t maxBytes = kDefaultMaxVolumeBytes, const std::string& emissionGrid = "");
 
 }  // namespace haze

@@ -75,14 +75,15 @@ void RenderService::run() {
 }
 
 const GpuVolume& RenderService::residentVolume(const Scene& scene, PassTimes& times) {
-  const std::string key = scene.volume + "|" + scene.grid;
+  const std::string emissionGrid = scene.emission ? scene.emission->grid : "";
+  const std::string key = scene.volume + "|" + scene.grid + "|" + emissionGrid;
   for (auto it = volumes_.begin(); it != volumes_.end(); ++it)
     if (it->key == key) {
       volumes_.splice(volumes_.begin(), volumes_, it);
       return volumes_.front().volume;
     }
   Stopwatch loadClock;
-  Volume volume = loadVolume(store_.path(scene.volume), scene.grid);
+  Volume volume = loadVolume(store_.path(scene.volume), scene.grid, kDefaultMaxVolumeBytes, emissionGrid);
   times.add("load", loadClock.ms());
   Stopwatch uploadClock;
   volumes_.push_front({key, renderer_->upload(volume)});

@@ -63,8 +63,11 @@ std::string uniqueSuffix() {
 nlohmann::json describeVolume(const fs::path& file) {
   Volume volume = loadVolume(file);
   nlohmann::json grids = nlohmann::json::array();
-  for (const GridInfo& g : volume.grids)
+  nlohmann::json emissionGrids = nlohmann::json::array();  // what `emission.grid` may name
+  for (const GridInfo& g : volume.grids) {
     grids.push_back({{"name", g.name}, {"type", g.type}, {"class", g.gridClass}, {"active_voxels", g.activeVoxels}});
+    if ((g.type == "float" || g.type == "double") && g.gridClass != "level set") emissionGrids.push_back(g.name);
+  }
   nlohmann::json bounds = nullptr;
   if (!volume.empty()) {
     auto [lo, hi] = volume.worldBounds();
@@ -72,6 +75,7 @@ nlohmann::json describeVolume(const fs::path& file) {
   }
   return {{"grid", volume.gridName},
           {"grids", grids},
+          {"emission_grids", emissionGrids},
           {"world_bounds", bounds},
           {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},
           {"active_voxels", volume.activeVoxels},

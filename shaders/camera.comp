@@ -28,6 +28,26 @@ uniform float viewStepWorld;
 uniform float lightStepWorld;  // dual
 uniform ivec3 blockCount;
 
+// Emission (SPEC §1): a second grid on the density's block, seen along the view ray only.
+layout(binding = EMISSION_BINDING) uniform sampler3D emissionTex;
+layout(binding = BLACKBODY_BINDING) uniform sampler1D blackbodyTex;  // colour over [BLACKBODY_MIN, BLACKBODY_MAX] K
+uniform int emissionMode;      // 0 none, 1 color, 2 blackbody
+uniform vec3 emissionScale;    // color: color * intensity; blackbody: intensity in x
+uniform float temperatureScale;
+
+// Emitted radiance per unit length at voxel position v.
+vec3 emissionAt(vec3 v) {
+  float e = max(texture(emissionTex, (v + 0.5) / volumeDims).r, 0.0);
+  if (emissionMode == 1) return emissionScale * e;
+  // Blackbody: sigma_SB T^4 / pi * 1e-6 times the colour, as Blender's Principled Volume.
+  float kelvin = temperatureScale * e;
+  float texels = float(textureSize(blackbodyTex, 0));
+  float u = clamp((kelvin - BLACKBODY_MIN) / (BLACKBODY_MAX - BLACKBODY_MIN), 0.0, 1.0);
+  vec3 colour = textureLod(blackbodyTex, (u * (texels - 1.0) + 0.5) / texels, 0.0).rgb;
+  float t2 = kelvin * kelvin;
+  return emissionScale.x * (5.670373e-14 / PI) * t2 * t2 * colour;
+}
+
 const float TAU_MAX = 80.0;  // optical depths are clamped here: e^-80 is 0 for any output
 
 // Exact visibility of a light through the solids along a ray from x (offset off surfaces).
@@ -252,6 +272,8 @@ void main() {
     }
     ++sampleCount;
     float sigma = sigmaAtVoxel(mid);
+    // Emission over the step, exact for constant sigma and j: Tv j (1 - e^-sigma dt) / sigma.
+    if (emissionMode != 0) radiance += viewT * emissionAt(mid) * (sigma > 0.0 ? oneMinusExp(sigma * dt) / sigma : dt);
     if (sigma <= 0.0) {
       s += dt;
       haveStart = false;

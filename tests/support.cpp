@@ -86,7 +86,7 @@ std::filesystem::path writeVdb(const std::string& fileName, const std::vector<Gr
 }
 
 Image renderFile(const std::filesystem::path& file, Scene scene, PassTimes* times) {
-  Volume volume = loadVolume(file, scene.grid);
+  Volume volume = loadVolume(file, scene.grid, kDefaultMaxVolumeBytes, scene.emission ? scene.emission->grid : "");
   GpuVolume gpu = renderer().upload(volume);
   PassTimes local;
   return renderer().renderScene(gpu, scene, times ? *times : local);

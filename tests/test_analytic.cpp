@@ -204,3 +204,83 @@ TEST(Analytic, PointLightNextToTheViewRayIsIntegratedExactly) {
 
 }  // namespace
 }  // namespace haze::test
+
+namespace haze::test {
+namespace {
+
+// SPEC §1's emission in a homogeneous cube seen along an axis, no lights: with j and sigma
+// constant along the ray, L = j (1 - e^{-sigma L}) / sigma, and j L where sigma = 0 (an
+// emitting grid where the density grid is empty still shows). Both methods.
+TEST(Analytic, HomogeneousEmissionSeenThroughTheMedium) {
+  const int n = 32;
+  const double h = 1.0 / 32;
+  GridSpec density, heat;
+  density.max = heat.max = glm::ivec3(n - 1);
+  density.worldFromIndex = heat.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
+  heat.name = "heat";
+  heat.value = [](glm::ivec3) { return 2.0f; };
+  GridSpec none = density;
+  none.value = [](glm::ivec3) { return 0.0f; };
+  const auto file = writeVdb("emitting-cube.vdb", {density, heat});
+  const auto onlyHeat = writeVdb("emitting-only.vdb", {none, heat});
+  for (double sigma : {0.0, 1.5}) {
+    for (Method method : {Method::Afm, Method::Dual}) {
+      Scene scene;
+      scene.method = method;
+      scene.lights.clear();
+      scene.densityScale = sigma;
+      Emission emission;
+      emission.grid = "heat";
+      emission.color = {1, 0.5, 0.25};
+      emission.intensity = 3;
+      scene.emission = emission;
+      Camera camera;
+      camera.position = {0.5 - 0.5 * h, 0.5 - 0.5 * h, 4.0};
+      camera.forward = {0, 0, -1};
+      camera.fovYDeg = 1;
+      scene.camera = camera;
+      scene.quality = qualityPreset("final");
+      scene.output.width = scene.output.height = 5;
+      Image image = renderFile(sigma > 0 ? file : onlyHeat, scene);
+      // Path length n h: the (n - 1) h voxel-centre box plus the two half-voxel ramps, where
+      // emission and density ramp together (so sigma L and j L both see n h).
+      double length = n * h, j = 3 * 2.0;
+      double expected = sigma > 0 ? j * (1 - std::exp(-sigma * length)) / sigma : j * length;
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(image.at(2, 2, c), expected * emission.color[c], 2e-3 * expected)
+            << methodName(method) << ", sigma " << sigma << ", channel " << c;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace haze::test
+
+#include "blackbody.h"
+
+namespace haze::test {
+namespace {
+
+// The blackbody colour (Planck's law through the CIE 1931 fit, to Rec.709, luminance 1)
+// against the value Cycles' own fit returns at 12000 K and above, (0.826, 0.995, 1.566)
+// (intern/cycles/kernel/svm/math_util.h), and sanity where the curve is known.
+TEST(Analytic, BlackbodyColourMatchesCycles) {
+  const glm::dvec3 hot = blackbodyColor(12000), cycles(0.8262954810464208, 0.9945080501520986, 1.566307710274283);
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(hot[c], cycles[c], 0.03 * cycles[c]) << c;
+  for (double kelvin : {1500.0, 3000.0, 6500.0, 12000.0}) {
+    glm::dvec3 rgb = blackbodyColor(kelvin);
+    if (glm::all(glm::greaterThan(rgb, glm::dvec3(0)))) {
+      EXPECT_NEAR(0.2126 * rgb.r + 0.7152 * rgb.g + 0.0722 * rgb.b, 1.0, 0.01) << kelvin;
+    }
+  }
+  glm::dvec3 d65 = blackbodyColor(6500);  // near white
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(d65[c], 1.0, 0.12) << c;
+  glm::dvec3 candle = blackbodyColor(1500);  // red-orange: R > G > B
+  EXPECT_GT(candle.r, candle.g);
+  EXPECT_GT(candle.g, candle.b);
+  // sigma_SB T^4 / pi * 1e-6: at 1000 K, 5.670373e-8 * 1e12 * 1e-6 / pi per unit of luminance.
+  EXPECT_NEAR(blackbodyEmission(1000).g / blackbodyColor(1000).g, 5.670373e-2 / M_PI, 1e-9);
+}
+
+}  // namespace
+}  // namespace haze::test

@@ -143,10 +143,47 @@ TEST(LeaveOut, EachMapIsOnlyAsLargeAsTheQualityAsks) {
     PassTimes times;
     LightMap map = renderer().buildLightMap(gpu, scene, 0, times);
     const Quality& q = scene.quality;
-    // One face (a sun), one range layer, one warp layer and coefficients / 4 layers of RGBA32F.
-    EXPECT_EQ(map.bytes, std::uint64_t(q.mapSize) * q.mapSize * (2 + q.coefficients / 4) * 16) << preset;
+    // Levels: one face (a sun), coefficients / 4 layers of RGBA16 (8 bytes a texel).
+    EXPECT_EQ(map.bytes, std::uint64_t(q.mapSize) * q.mapSize * (q.coefficients / 4) * 8) << preset;
     EXPECT_EQ(map.coefficientCount, q.coefficients);
+    // DCT: one range layer, one warp layer and coefficients / 4 layers of RGBA32F.
+    scene.quality.map = MapKind::Dct;
+    LightMap dct = renderer().buildLightMap(gpu, scene, 0, times);
+    EXPECT_EQ(dct.bytes, std::uint64_t(q.mapSize) * q.mapSize * (2 + q.coefficients / 4) * 16) << preset;
   }
+}
+
+}  // namespace
+}  // namespace haze::test
+
+namespace haze::test {
+namespace {
+
+// A fire with emission and no lights: no light pass, and the image is the emission alone;
+// the same volume without `emission` renders black (nothing lights it).
+TEST(LeaveOut, EmissionWithoutLightsRunsNoLightPass) {
+  const auto pixar = dataDir() / "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb";
+  Volume volume = loadVolume(pixar, "", kDefaultMaxVolumeBytes, "heat");
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene = small();
+  scene.lights.clear();
+  scene.densityScale = 1.5;
+  Emission emission;
+  emission.grid = "heat";
+  emission.mode = EmissionMode::Blackbody;
+  emission.temperatureScale = 1500;
+  scene.emission = emission;
+  Rendered fire = render(renderer(), gpu, scene);
+  EXPECT_FALSE(ran(fire.times, "light_map"));
+  EXPECT_EQ(invalidPixels(fire.image), 0);
+  double sum = 0;
+  for (std::size_t i = 0; i < fire.image.rgba.size(); i += 4) sum += fire.image.rgba[i];
+  EXPECT_GT(sum, 0.0) << "the fire glows";
+  scene.emission.reset();
+  Rendered dark = render(renderer(), gpu, scene);
+  double darkSum = 0;
+  for (std::size_t i = 0; i < dark.image.rgba.size(); i += 4) darkSum += dark.image.rgba[i];
+  EXPECT_EQ(darkSum, 0.0);
 }
 
 }  // namespace

@@ -180,3 +180,48 @@ TEST(Loader, RefusesLevelSetsFrustumsAndNonZeroBackgrounds) {
 
 }  // namespace
 }  // namespace haze::test
+
+namespace haze::test {
+namespace {
+
+// Emission grids (SPEC §1): the Pixar fire's heat grid on the density's block; the block
+// grows to the union of both boxes; another transform is resampled through it; a missing
+// name is refused with the file's scalar grids.
+TEST(Loader, EmissionGridSharesTheDensityBlock) {
+  const auto pixar = dataDir() / "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb";
+  Volume plain = loadVolume(pixar);
+  Volume fire = loadVolume(pixar, "", kDefaultMaxVolumeBytes, "heat");
+  EXPECT_EQ(fire.emissionGrid, "heat");
+  EXPECT_EQ(fire.emission.size(), fire.density.size());
+  EXPECT_GT(fire.maxEmission, 0.0f);
+  EXPECT_TRUE(plain.emission.empty());
+  EXPECT_EQ(glm::min(fire.indexMin, plain.indexMin), fire.indexMin);
+  EXPECT_EQ(glm::max(fire.indexMin + fire.dims, plain.indexMin + plain.dims), fire.indexMin + fire.dims);
+
+  try {
+    loadVolume(pixar, "", kDefaultMaxVolumeBytes, "flame");
+    ADD_FAILURE() << "a missing emission grid must be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no grid named 'flame' for emission (scalar grids: 'density', 'heat')"),
+              std::string::npos)
+        << e.what();
+  }
+
+  // Emission where there is no density, in a grid of its own transform (voxels twice as big,
+  // shifted): the block reaches over it, and its values arrive trilinearly resampled.
+  GridSpec density, glow;
+  density.max = glm::ivec3(7);
+  glow.name = "glow";
+  glow.min = glm::ivec3(8, 0, 0);
+  glow.max = glm::ivec3(11, 3, 3);
+  glow.value = [](glm::ivec3) { return 5.0f; };
+  glow.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
+  Volume v = loadVolume(writeVdb("glow.vdb", {density, glow}), "", kDefaultMaxVolumeBytes, "glow");
+  EXPECT_GE(indexMax(v).x, 23);  // the glow's index 11 is density index 22..23
+  EXPECT_NEAR(v.maxEmission, 5.0f, 1e-5);
+  const glm::ivec3 inside = glm::ivec3(19, 3, 3) - v.indexMin;  // world (19, 3, 3): glow index (9.5, 1.5, 1.5)
+  EXPECT_NEAR(v.emission[(std::size_t(inside.z) * v.dims.y + inside.y) * v.dims.x + inside.x], 5.0f, 1e-5);
+}
+
+}  // namespace
+}  // namespace haze::test

@@ -75,6 +75,26 @@ TEST(Scene, QualityMapChoosesTheRepresentation) {
   EXPECT_EQ(parseSceneText(R"({"volume": "a", "quality": {"map": "levels"}})").quality.map, MapKind::Levels);
 }
 
+TEST(Scene, EmissionFieldsAndDefaults) {
+  Scene none = parseSceneText(R"({"volume": "a"})");
+  EXPECT_FALSE(none.emission.has_value());
+  Scene s = parseSceneText(R"({"volume": "a", "emission": {"grid": "heat"}})");
+  ASSERT_TRUE(s.emission.has_value());
+  EXPECT_EQ(s.emission->grid, "heat");
+  EXPECT_EQ(s.emission->mode, EmissionMode::Color);
+  EXPECT_EQ(s.emission->color, glm::dvec3(1));
+  EXPECT_EQ(s.emission->intensity, 1);
+  EXPECT_EQ(s.emission->temperatureScale, 1);
+  Scene fire = parseSceneText(R"({"volume": "a", "emission": {"grid": "temperature", "mode": "blackbody",
+      "intensity": 2, "temperature_scale": 1500}})");
+  EXPECT_EQ(fire.emission->mode, EmissionMode::Blackbody);
+  EXPECT_EQ(fire.emission->temperatureScale, 1500);
+  EXPECT_EQ(refusedField(R"({"volume": "a", "emission": {}})"), "emission.grid");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "emission": {"grid": "heat", "mode": "plasma"}})"), "emission.mode");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "emission": {"grid": "heat", "intensity": -1}})"), "emission.intensity");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "emission": {"grid": "heat", "colour": [1, 1, 1]}})"), "emission.colour");
+}
+
 TEST(Scene, CameraMatrixIsCameraToWorldLookingDownMinusZ) {
   // A camera at (1, 2, 3) turned 90 degrees about +Y: it looks down world -X.
   Scene s = parseSceneText(R"({"volume": "a", "camera": {"fov_y_deg": 30,

@@ -1,0 +1,19 @@
+// The colour and brightness of a black body as Blender's Principled Volume emits it (SPEC §1,
+// emission mode "blackbody"; docs/DCC.md has the formula and its check).
+#pragma once
+
+#include <glm/glm.hpp>
+
+namespace haze {
+
+// Temperatures outside this range take the colour at its end, as Cycles does.
+inline constexpr double kBlackbodyMinKelvin = 800, kBlackbodyMaxKelvin = 12000;
+
+// Linear Rec.709 colour of a black body at `kelvin`, scaled to luminance 1, clamped at 0.
+glm::dvec3 blackbodyColor(double kelvin);
+
+// Emitted radiance per unit length for intensity 1: sigma_SB T^4 / pi, times 1e-6 (Cycles'
+// scale), times blackbodyColor(T).
+glm::dvec3 blackbodyEmission(double kelvin);
+
+}  // namespace haze
