@@ -20,7 +20,7 @@ if(HAZE_SANITIZE)
   target_link_options(haze_options INTERFACE -fsanitize=address,undefined)
 endif()
 
-list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB /usr/lib/cmake/OpenVDB)
+list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB /usr/lib/cmake/OpenVDB)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(OpenVDB REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)

@@ -1,6 +1,7 @@
 // GL object deleters, creation helpers and the shader builder; see gl.h.
 #include "gl.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <regex>
 #include <string>
@@ -38,16 +39,23 @@ void checkGl(const char* what) {
 namespace {
 
 // Resolves `#include "file"` lines against the embedded shaders (one level is enough here).
+// `#line` directives keep compile errors pointing at the right line: source string 0 is the
+// file itself, 1 the included one, and after each include the file's numbering resumes.
 std::string expandIncludes(std::string_view file) {
-  std::string source(shaderSource(file));
+  const std::string source(shaderSource(file));
   static const std::regex include(R"(#include\s+"([^"]+)\"[^\n]*)");
-  std::string out;
+  std::string out = "#line 1 0\n";
   std::smatch match;
   std::string rest = source;
+  int line = 1;  // the file's line number at the start of `rest`
   while (std::regex_search(rest, match, include)) {
-    out += match.prefix();
-    out += "#line 1\n" + std::string(shaderSource(match[1].str())) + "\n#line 1\n";
+    const std::string before = match.prefix();
+    line += int(std::count(before.begin(), before.end(), '\n'));
+    out += before;
+    out += "#line 1 1\n" + std::string(shaderSource(match[1].str())) + "\n#line " + std::to_string(line + 1) + " 0\n";
     rest = match.suffix();
+    if (!rest.empty() && rest.front() == '\n') rest.erase(0, 1);  // the include's own line end
+    ++line;
   }
   return out + rest;
 }

@@ -56,8 +56,10 @@ Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume) {
     solids.push_back({glm::vec4(glm::vec3(a), float(int(s.type))), glm::vec4(glm::vec3(b), float(s.radius)),
                       glm::vec4(glm::vec3(s.albedo), 0)});
   }
-  if (solids.empty()) solids.push_back({});  // zero-sized buffers cannot be bound
-  return createBuffer(GLsizeiptr(solids.size() * sizeof(SolidGpu)), solids.data());
+  solids.resize(Limits::kMaxSolids);  // the uniform block's fixed size
+  Buffer buffer = createBuffer(GLsizeiptr(solids.size() * sizeof(SolidGpu)), solids.data());
+  glBindBufferBase(GL_UNIFORM_BUFFER, 1, buffer.name());
+  return buffer;
 }
 
 // The light's own parameters in the local frame; the map projection is filled by fitProjection.
@@ -142,11 +144,13 @@ void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, con
   g.map.y = float(scene.quality.mapSize);
 }
 
+// Lights and solids are uniform blocks, not storage buffers: every invocation reads the same
+// light, and llvmpipe reads uniform blocks as scalars instead of per-lane gathers.
 void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer) {
   std::vector<LightGpu> data = lights;
-  if (data.empty()) data.push_back({});
+  data.resize(kMaxLights);  // the uniform block's fixed size
   buffer = createBuffer(GLsizeiptr(data.size() * sizeof(LightGpu)), data.data());
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, buffer.name());
+  glBindBufferBase(GL_UNIFORM_BUFFER, 0, buffer.name());
 }
 
 GLuint groups(int n, int size) { return GLuint((n + size - 1) / size); }
@@ -255,6 +259,7 @@ Renderer::Renderer() {
     throw Error(ErrorCode::GpuUnavailable, "", "the GL implementation offers " + std::to_string(units) +
                                                    " compute texture units; Haze needs " + std::to_string(kTextureUnits));
   defines_ = "#define BLOCK " + std::to_string(kBlock) + "\n#define MAX_LIGHTS " + std::to_string(kMaxLights) +
+             "\n#define MAX_SOLIDS " + std::to_string(Limits::kMaxSolids) +
              "\n#define SHADOW_MAP_BINDING " + std::to_string(2 + kMaxLights) +
              "\n#define EMISSION_BINDING " + std::to_string(kEmissionUnit) +
              "\n#define BLACKBODY_BINDING " + std::to_string(kEmissionUnit + 1) +
@@ -440,7 +445,6 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
   Buffer lights;
   bindLights({map.projection}, lights);
   Buffer solids = solidsBuffer(scene, volume);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, solids.name());
 
   Stopwatch lightClock;
   if (map.kind == MapKind::Levels) buildLevels(volume, scene, map);
@@ -497,7 +501,6 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   Buffer lights;
   bindLights(lightData, lights);
   Buffer solids = solidsBuffer(scene, volume);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, solids.name());
 
   const int width = scene.output.width, height = scene.output.height;
   Texture target = createTexture(GL_TEXTURE_2D);

@@ -51,7 +51,7 @@ class Stopwatch {
 // The image file `output` asks for: PNG (sRGB, exposure, straight alpha when transparent) or EXR.
 std::vector<unsigned char> encodeImage(const Image& image, const Output& output);
 
-// std430 mirror of LightData in shaders/common.glsl.
+// Mirror of LightData in shaders/common.glsl (a std140 uniform block).
 struct LightGpu {
   glm::vec4 radiance;
   glm::vec4 position;

@@ -178,7 +178,9 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
   if (!chosen && !gridName.empty()) {
     std::string names;
     for (const auto& g : volume.grids) names += (names.empty() ? "'" : ", '") + g.name + "'";
-    refuse(file, "has no grid named '" + gridName + "' (grids: " + (names.empty() ? "none" : names) + ")");
+    // The scene's mistake, not the file's: the field is named, the file is in the message.
+    throw Error(ErrorCode::InvalidScene, "grid",
+                file.string() + " has no grid named '" + gridName + "' (grids: " + (names.empty() ? "none" : names) + ")");
   }
   if (!chosen)
     for (const auto& grid : *grids)
@@ -207,8 +209,9 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
       for (const auto& grid : *grids)
         if (isScalarFloat(*grid) && grid->getGridClass() != openvdb::GRID_LEVEL_SET)
           names += (names.empty() ? "'" : ", '") + grid->getName() + "'";
-      refuse(file, "has no grid named '" + emissionGrid + "' for emission (scalar grids: " +
-                       (names.empty() ? "none" : names) + ")");
+      throw Error(ErrorCode::InvalidScene, "emission.grid",
+                  file.string() + " has no grid named '" + emissionGrid + "' for emission (scalar grids: " +
+                      (names.empty() ? "none" : names) + ")");
     }
     checkFogGrid(file, *emitting);
     volume.emissionGrid = emitting->getName();

@@ -32,9 +32,9 @@ std::uint64_t positive(const std::string& name, const std::string& value, std::u
 bool parseServerConfig(int argc, char** argv, ServerConfig& c, std::string& usage) {
   const std::vector<Option> options = {
       {"--host", "HAZE_HOST", "address to listen on (default 127.0.0.1)", [&](const std::string& v) { c.host = v; }},
-      {"--port", "HAZE_PORT", "port (default 8080)",
+      {"--port", "HAZE_PORT", "port (default 8080; 0: any free port, printed at start)",
        [&](const std::string& v) {
-         std::uint64_t p = positive("--port", v);
+         std::uint64_t p = v == "0" ? 0 : positive("--port", v);
          if (p > 65535) throw std::invalid_argument("--port: must be at most 65535");
          c.port = int(p);
        }},

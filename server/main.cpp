@@ -221,7 +221,8 @@ int main(int argc, char** argv) {
       timing += entry;
     }
     res.set_header("Server-Timing", timing);
-    res.set_header("X-Haze-AFM-Cache", result.afmCacheHit ? "hit" : "miss");
+    const bool mapped = parsed.method == haze::Method::Afm && !parsed.lights.empty();  // else no map exists
+    res.set_header("X-Haze-AFM-Cache", !mapped ? "none" : result.afmCacheHit ? "hit" : "miss");
     res.set_header("X-Haze-Volume", parsed.volume);
     const haze::Output& out = parsed.output;
     std::vector<unsigned char> bytes = haze::encodeImage(result.image, out);
@@ -243,11 +244,12 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, onSignal);
   std::signal(SIGINT, onSignal);
   std::signal(SIGPIPE, SIG_IGN);
-  if (!server.bind_to_port(config.host, config.port)) {
+  const int port = config.port == 0 ? server.bind_to_any_port(config.host) : config.port;
+  if (port <= 0 || (config.port != 0 && !server.bind_to_port(config.host, config.port))) {
     std::cerr << "haze-server: cannot listen on " << config.host << ":" << config.port << "\n";
     return 1;
   }
-  std::cerr << "haze-server: listening on http://" << config.host << ":" << config.port << ", data in "
+  std::cerr << "haze-server: listening on http://" << config.host << ":" << port << ", data in "
             << config.dataDir << (config.token.empty() ? "" : ", token required") << "\n";
   std::thread watcher([&] {
     while (!stopRequested) std::this_thread::sleep_for(std::chrono::milliseconds(50));

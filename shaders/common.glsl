@@ -25,14 +25,14 @@ struct LightData {
   vec4 ortho;           // xy: min corner of the ortho window; zw: its size
   vec4 map;             // x: ortho near depth; y: map size; z: 1 if the series is transmittance; w: depth range
 };
-layout(std430, binding = 0) readonly buffer Lights { LightData lights[]; };
+layout(std140, binding = 0) uniform Lights { LightData lights[MAX_LIGHTS]; };  // std140 = std430 here: all vec4
 
 struct SolidData {
   vec4 a;       // xyz: plane point / box min / sphere centre; w: type (0 plane, 1 box, 2 sphere)
   vec4 b;       // xyz: plane normal / box max; w: sphere radius
   vec4 albedo;
 };
-layout(std430, binding = 1) readonly buffer Solids { SolidData solids[]; };
+layout(std140, binding = 1) uniform Solids { SolidData solids[MAX_SOLIDS]; };
 uniform int solidCount;
 
 float sigmaAtVoxel(vec3 v) {

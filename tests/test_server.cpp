@@ -180,6 +180,19 @@ TEST(Server, RendersPngAndExrWithTimingsAndTheAfmCache) {
   EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "hit") << "a colour change keeps the map";
   scene["lights"][0]["direction"] = {1, -1, 0};
   EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "miss") << "a new direction needs a new map";
+  // No map at all: dual, or no lights.
+  json dual = scene;
+  dual["method"] = "dual";
+  EXPECT_EQ(render(c, dual)->get_header_value("X-Haze-AFM-Cache"), "none");
+  json dark = scene;
+  dark["lights"] = json::array();
+  EXPECT_EQ(render(c, dark)->get_header_value("X-Haze-AFM-Cache"), "none");
+  // Emission: the torus's own grid made to glow, no lights, rendered through the service.
+  dark["emission"] = {{"grid", "voxel_fog_density"}, {"color", {1, 0.5, 0.2}}, {"intensity", 2}};
+  auto glow = render(c, dark);
+  ASSERT_EQ(glow->status, 200) << glow->body;
+  EXPECT_EQ(glow->get_header_value("Server-Timing").find("light_map"), std::string::npos);
+  EXPECT_EQ(json::parse(c.Get(("/v1/volumes/" + kTorusId).c_str())->body)["emission_grids"], json::array({"voxel_fog_density"}));
 
   scene["output"]["format"] = "exr";
   auto exr = c.Post(("/v1/volumes/" + kTorusId + "/render").c_str(), scene.dump(), "application/json");
@@ -191,7 +204,7 @@ TEST(Server, RendersPngAndExrWithTimingsAndTheAfmCache) {
   ASSERT_EQ(metrics->status, 200);
   EXPECT_NE(metrics->body.find("haze_afm_cache_hits_total 3"), std::string::npos) << metrics->body;  // camera, colour, exr
   EXPECT_NE(metrics->body.find("haze_afm_cache_misses_total 2"), std::string::npos);
-  EXPECT_NE(metrics->body.find("haze_requests_total{route=\"/v1/render\",status=\"200\"} 4"), std::string::npos);
+  EXPECT_NE(metrics->body.find("haze_requests_total{route=\"/v1/render\",status=\"200\"} 7"), std::string::npos);  // 4 + dual, dark, glow
   EXPECT_NE(metrics->body.find("haze_stored_volumes 1"), std::string::npos);
 }
 
@@ -231,6 +244,13 @@ TEST(Server, ErrorsAreJsonWithTheStatusAndTheField) {
   s = smallScene();
   s["grid"] = std::string(2000, 'x');
   expect(render(c, s), 413, "payload_too_large", nullptr);
+  // A grid the file lacks names the scene's field, not the store's file.
+  s = smallScene();
+  s["grid"] = "smoke";
+  expect(render(c, s), 400, "invalid_scene", "grid");
+  s = smallScene();
+  s["emission"] = {{"grid", "heat"}};
+  expect(render(c, s), 400, "invalid_scene", "emission.grid");
   // Refused uploads leave nothing behind.
   EXPECT_EQ(json::parse(c.Get("/v1/volumes")->body)["volumes"].size(), 1u);
   std::size_t files = 0;
