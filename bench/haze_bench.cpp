@@ -20,26 +20,19 @@ namespace {
 using namespace haze;
 using bench::timePass;
 
-// The dense smoke scene of docs/PERFORMANCE.md (issue 10): sigma_t = 0.5 density, one sun
-// along (0.3, -1, -0.4) at intensity 4 pi, seen from (70, 45, 70). `lights` suns share its
-// intensity, turned about the vertical axis by 360 / lights degrees each.
+// The dense smoke scene (bench::denseSmokeCamera, denseSmokeSun) with `lights` suns that share
+// its intensity, turned about the vertical axis by 360 / lights degrees each.
 Scene denseSmoke(int width, int height, int lights = 1) {
   Scene scene;
-  scene.densityScale = 0.5;
-  Camera camera;
-  camera.position = {70, 45, 70};
-  camera.forward = glm::normalize(glm::dvec3(-7, 40, 0) - camera.position);
-  camera.up = glm::normalize(glm::cross(glm::cross(camera.forward, glm::dvec3(0, 1, 0)), camera.forward));
-  camera.fovYDeg = 45;
-  scene.camera = camera;
+  scene.densityScale = bench::kDenseSmokeDensityScale;
+  scene.camera = bench::denseSmokeCamera();
   scene.lights.clear();
   for (int i = 0; i < lights; ++i) {
-    Light sun;
-    double angle = 2 * M_PI * i / lights;
-    glm::dvec3 d(0.3, -1, -0.4);
-    sun.direction = glm::normalize(glm::dvec3(d.x * std::cos(angle) - d.z * std::sin(angle), d.y,
-                                              d.x * std::sin(angle) + d.z * std::cos(angle)));
-    sun.intensity = 4 * M_PI / lights;
+    Light sun = bench::denseSmokeSun();
+    const double angle = 2 * M_PI * i / lights;
+    const glm::dvec3 d = sun.direction;
+    sun.direction = glm::dvec3(d.x * std::cos(angle) - d.z * std::sin(angle), d.y, d.x * std::sin(angle) + d.z * std::cos(angle));
+    sun.intensity /= lights;
     scene.lights.push_back(sun);
   }
   scene.output.width = width;

@@ -28,6 +28,7 @@ struct VolumeCase {
   const char* name;
   const char* file;
   double densityScale;
+  bool issueSun = false;  // the dense smoke scene of docs/PERFORMANCE.md: its sun only
 };
 
 struct Config {
@@ -61,6 +62,7 @@ std::vector<Config> configs() {
       if (parameter == "light_steps") q.lightSteps = v;
       if (parameter == "view_steps") q.viewSteps = v;
       if (parameter == "map_size") q.mapSize = v;
+      if (parameter == "dct coefficients") q.coefficients = v, q.map = MapKind::Dct;
       out.push_back({method, parameter, v, q});
     }
   };
@@ -68,6 +70,7 @@ std::vector<Config> configs() {
   vary(Method::Afm, "light_steps", {32, 64, 128, 256});
   vary(Method::Afm, "view_steps", {32, 64, 128, 256, 512});
   vary(Method::Afm, "map_size", {128, 256, 512, 1024});
+  vary(Method::Afm, "dct coefficients", {8, 16, 32});  // the seed's map, for comparison
   vary(Method::Dual, "light_steps", {16, 32, 64, 128, 256, 512});
   vary(Method::Dual, "view_steps", {32, 64, 128, 256, 512});
   return out;
@@ -96,12 +99,13 @@ int main(int argc, char** argv) {
       {"dense smoke", "ImageEngine_cortex_smoke.vdb", 1.0},
       {"thin cloud", "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb", 20.0},
       {"sharp-edged torus", "Autodesk_arnold-usd_torus01.vdb", 0.2},
+      {"dense smoke, sigma 0.5", "ImageEngine_cortex_smoke.vdb", bench::kDenseSmokeDensityScale, true},
   };
   try {
     EglContext context;
     Renderer renderer;
     std::ofstream csv(csvPath);
-    csv << "volume,light,method,parameter,value,map_size,coefficients,light_steps,view_steps,"
+    csv << "volume,light,method,map,parameter,value,map_size,coefficients,light_steps,view_steps,"
            "map_ms,camera_ms,total_ms,relative_rmse,max_abs,psnr_8bit_db,reference_self_rmse\n";
     std::fprintf(stderr, "haze-sweep: %s, %dx%d, median of %d runs\n", context.info().renderer.c_str(), width, height,
                  runs);
@@ -116,10 +120,13 @@ int main(int argc, char** argv) {
       grazing.type = LightType::Point;
       grazing.position = centre + glm::dvec3(1.5 * halfDiagonal, 0.02 * halfDiagonal, 0.3 * halfDiagonal);
       grazing.intensity = 3 * 4 * halfDiagonal * halfDiagonal;
-      for (const auto& [lightName, light] : {std::pair{"sun", defaultLight()}, std::pair{"grazing point", grazing}}) {
+      std::vector<std::pair<const char*, Light>> lights = {{"sun", defaultLight()}, {"grazing point", grazing}};
+      if (v.issueSun) lights = {{"issue-10 sun", bench::denseSmokeSun()}};
+      for (const auto& [lightName, light] : lights) {
         Scene scene;
         scene.densityScale = v.densityScale;
         scene.lights = {light};
+        if (v.issueSun) scene.camera = bench::denseSmokeCamera();
         scene.output.width = width;
         scene.output.height = height;
         PassTimes ignored;
@@ -140,8 +147,9 @@ int main(int argc, char** argv) {
           Image image = renderer.render(gpu, scene, maps, ignored);
           const Quality& q = c.quality;
           char row[512];
-          std::snprintf(row, sizeof row, "%s,%s,%s,%s,%d,%d,%d,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.3f,%.6f\n", v.name,
-                        lightName, methodName(c.method), c.parameter.c_str(), c.value, q.mapSize, q.coefficients,
+          std::snprintf(row, sizeof row, "%s,%s,%s,%s,%s,%d,%d,%d,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.3f,%.6f\n", v.name,
+                        lightName, methodName(c.method), c.method == Method::Afm ? mapKindName(q.map) : "-",
+                        c.parameter.c_str(), c.value, q.mapSize, q.coefficients,
                         q.lightSteps, q.viewSteps, mapMs, cameraMs, mapMs + cameraMs, relativeRmse(image, reference),
                         maxAbsDifference(image, reference), psnrOrCap(psnr8bit(image, reference, 0)), selfError);
           csv << row << std::flush;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,24 @@ double timePass(int runs, const std::string& pass, Render&& render) {
   }
   return median(samples);
 }
+
+// The dense smoke scene of docs/PERFORMANCE.md (issue 10), on ImageEngine_cortex_smoke.vdb:
+// sigma_t = 0.5 density, its camera and its sun.
+inline Camera denseSmokeCamera() {
+  Camera camera;
+  camera.position = {70, 45, 70};
+  camera.forward = glm::normalize(glm::dvec3(-7, 40, 0) - camera.position);
+  camera.up = glm::normalize(glm::cross(glm::cross(camera.forward, glm::dvec3(0, 1, 0)), camera.forward));
+  camera.fovYDeg = 45;
+  return camera;
+}
+inline Light denseSmokeSun() {  // travelling along (0.3, -1, -0.4), intensity 4 pi
+  Light sun;
+  sun.direction = glm::normalize(glm::dvec3(0.3, -1, -0.4));
+  sun.intensity = 4 * M_PI;
+  return sun;
+}
+inline constexpr double kDenseSmokeDensityScale = 0.5;
 
 struct Reference {
   Image image;

@@ -217,7 +217,8 @@ MapReport analyseLightMap(const LightMap& map) {
       for (int p = 0; p < kPoints; ++p) {
         double raw;
         if (levels) {
-          // The knot interval holding x, then tau linear in it, as levelsOpticalDepth does.
+          // The knot interval holding x, then tau linear in it (the shader's cubic through the same
+          // knots is monotone as well: it can only lie between them).
           double x = c[0] + (c[1] - c[0]) * p / (kPoints - 1), lo = c[0], hi = c[1];
           int n = 0;
           for (int j = 1; j < knots; ++j) {

@@ -67,8 +67,7 @@ float lightOpticalDepth(int i, vec3 x) {
   vec3 uvFace;
   float s, texelWorld;
   if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
-  float transmittance = levelsLookup(lightMaps[i], uvFace, s, L.map.w);
-  return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
+  return min(levelsLookup(lightMaps[i], uvFace, s, L.map.w), TAU_MAX);
 }
 #else
 

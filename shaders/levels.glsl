@@ -23,24 +23,24 @@ float knotSlope(float left, float right) {
   return left > 0.0 && right > 0.0 ? 2.0 * left * right / (left + right) : 0.0;
 }
 
-// Transmittance at normalized depth x from one texel's channels, or from a blend of several:
+// Optical depth at normalized depth x from one texel's channels, or from a blend of several:
 // T_j is linear in A, so blending channels blends knots, (depth, T) pairs, index by index.
 // The cubic runs in tau: constant extinction makes tau linear, while T spans a factor of
 // hundreds over a dense ray's last segment, where a cubic in T would be far off.
-float levelsTransmittance(vec4 layers[LEVEL_LAYERS], float x) {
+float levelsOpticalDepth(vec4 layers[LEVEL_LAYERS], float x) {
   vec4 head = layers[0];  // Kstart, Kend, A, knot 1
   float absorbed = head.z;
-  if (x <= head.x || absorbed <= 0.0) return 1.0;
+  if (x <= head.x || absorbed <= 0.0) return 0.0;
   if (x >= head.y) {
     // Past Kend. A cut ray goes on at its last segment's slope (a view step across a dense
     // skin weighs its light by the tau it reaches at its end); A is 16-bit, so tau(A) is
     // only good to +-0.05 at the cut, hence the ramp.
     float tauEnd = -log(1.0 - absorbed);
     float cut = clamp((tauEnd - (TAU_CUT - 1.0)) / 0.5, 0.0, 1.0);
-    if (cut == 0.0) return 1.0 - absorbed;
+    if (cut == 0.0) return tauEnd;
     float lastKnot = layers[LEVEL_LAYERS - 1].w;
     float slope = (tauEnd - knotTau(LEVELS - 1, absorbed)) / max(head.y - lastKnot, 1e-7);
-    return exp(-(tauEnd + cut * slope * (x - head.y)));
+    return tauEnd + cut * slope * (x - head.y);
   }
   // Knots n - 1, n, n + 1, n + 2 around x (knot n <= x < knot n + 1); a missing outer
   // neighbour (-1) makes that end's slope the secant's.
@@ -68,16 +68,23 @@ float levelsTransmittance(vec4 layers[LEVEL_LAYERS], float x) {
   float slopeHi = above >= 1 ? knotSlope(secant, (knotTau(n + 2, absorbed) - tauHi) / max(after - hi, TINY)) : secant;
   float t = clamp((x - lo) / h, 0.0, 1.0);
   float t2 = t * t, t3 = t2 * t;
-  return exp(-((2.0 * t3 - 3.0 * t2 + 1.0) * tauLo + (t3 - 2.0 * t2 + t) * h * slopeLo +
-               (-2.0 * t3 + 3.0 * t2) * tauHi + (t3 - t2) * h * slopeHi));
+  return (2.0 * t3 - 3.0 * t2 + 1.0) * tauLo + (t3 - 2.0 * t2 + t) * h * slopeLo + (-2.0 * t3 + 3.0 * t2) * tauHi +
+         (t3 - t2) * h * slopeHi;
 }
 
-// Transmittance at depth s (world units along the texel's ray) from a levels map at (uv,
-// face): one read of the face's channels blended bilinearly by the hardware.
+// Optical depth at depth s (world units along the texel's ray) from a levels map at (uv,
+// face): the face's channels blended bilinearly by the hardware. Before the medium one fetch
+// decides; past it, the first and last layers.
 float levelsLookup(sampler2DArray map, vec3 uvFace, float s, float depthRange) {
-  float layer = uvFace.z * float(LEVEL_LAYERS);
+  float layer = uvFace.z * float(LEVEL_LAYERS), x = s / depthRange;
   vec4 layers[LEVEL_LAYERS];
-  for (int l = 0; l < LEVEL_LAYERS; ++l) layers[l] = textureLod(map, vec3(uvFace.xy, layer + float(l)), 0.0);
-  return levelsTransmittance(layers, s / depthRange);
+  layers[0] = textureLod(map, vec3(uvFace.xy, layer), 0.0);
+  if (x <= layers[0].x || layers[0].z <= 0.0) return 0.0;
+  if (x >= layers[0].y) {
+    layers[LEVEL_LAYERS - 1] = textureLod(map, vec3(uvFace.xy, layer + float(LEVEL_LAYERS - 1)), 0.0);
+  } else {
+    for (int l = 1; l < LEVEL_LAYERS; ++l) layers[l] = textureLod(map, vec3(uvFace.xy, layer + float(l)), 0.0);
+  }
+  return levelsOpticalDepth(layers, x);
 }
 #endif
