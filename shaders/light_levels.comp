@@ -85,12 +85,16 @@ void main() {
   for (int pass = 0; pass < 2; ++pass) {
     float tauBefore = 0.0;
     bool done = false;
+    // llvmpipe ends an invocation's loops after 65535 iterations in all: at most this many
+    // substeps a pass, the same in both passes, keeps both within it at 4096 light steps.
+    int substepBudget = 2048;
     for (int m = 0; m < lightSteps && !done; ++m) {
       float coarse = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
       // Stiff: the blocks at either end of the step could extinguish the light within it
       // (the midpoint alone can miss a dense front in the step's far half).
       float stiffest = max(blockMaxSigma(ov + (kin + float(m) * dt) * dv), blockMaxSigma(ov + (kin + float(m + 1) * dt) * dv));
-      int parts = stiffest * dt > STIFF_STEP ? SUBSTEPS : 1;
+      int parts = stiffest * dt > STIFF_STEP && substepBudget > 0 ? SUBSTEPS : 1;
+      substepBudget -= parts - 1;
       float subDt = dt / float(parts);
       for (int n = 0; n < parts && !done; ++n) {
         float start = kin + float(m) * dt + float(n) * subDt;
