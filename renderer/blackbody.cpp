@@ -40,9 +40,8 @@ glm::dvec3 blackbodyColor(double kelvin) {
 }
 
 glm::dvec3 blackbodyEmission(double kelvin) {
-  constexpr double kStefanBoltzmann = 5.670373e-8;  // W m^-2 K^-4
   const double t = std::max(kelvin, 0.0);
-  return kStefanBoltzmann * 1e-6 / M_PI * (t * t) * (t * t) * blackbodyColor(t);
+  return kBlackbodyScale * (t * t) * (t * t) * blackbodyColor(t);
 }
 
 }  // namespace haze

@@ -12,8 +12,10 @@ inline constexpr double kBlackbodyMinKelvin = 800, kBlackbodyMaxKelvin = 12000;
 // Linear Rec.709 colour of a black body at `kelvin`, scaled to luminance 1, clamped at 0.
 glm::dvec3 blackbodyColor(double kelvin);
 
-// Emitted radiance per unit length for intensity 1: sigma_SB T^4 / pi, times 1e-6 (Cycles'
-// scale), times blackbodyColor(T).
+// sigma_SB / pi times Cycles' 1e-6: the factor of T^4 in blackbodyEmission, and in the shader.
+inline constexpr double kBlackbodyScale = 5.670373e-8 * 1e-6 / 3.14159265358979323846;
+
+// Emitted radiance per unit length for intensity 1: kBlackbodyScale T^4 blackbodyColor(T).
 glm::dvec3 blackbodyEmission(double kelvin);
 
 }  // namespace haze

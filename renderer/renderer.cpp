@@ -155,6 +155,26 @@ void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer) {
 
 GLuint groups(int n, int size) { return GLuint((n + size - 1) / size); }
 
+// A float literal for GLSL that keeps the value's digits (std::to_string prints 6 decimals).
+std::string glslFloat(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9e", value);
+  return text;
+}
+
+// A dense R32F voxel block for trilinear sampling: voxel n at texel n, clamped at the edges.
+Texture voxelTexture(glm::ivec3 dims, const float* voxels) {
+  Texture texture = createTexture(GL_TEXTURE_3D);
+  glTextureStorage3D(texture.name(), 1, GL_R32F, dims.x, dims.y, dims.z);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glTextureSubImage3D(texture.name(), 0, 0, 0, 0, dims.x, dims.y, dims.z, GL_RED, GL_FLOAT, voxels);
+  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+    glTextureParameteri(texture.name(), wrap, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(texture.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(texture.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  return texture;
+}
+
 }  // namespace
 
 std::vector<unsigned char> encodeImage(const Image& image, const Output& output) {
@@ -265,7 +285,8 @@ Renderer::Renderer() {
              "\n#define EMISSION_BINDING " + std::to_string(kEmissionUnit) +
              "\n#define BLACKBODY_BINDING " + std::to_string(kEmissionUnit + 1) +
              "\n#define BLACKBODY_MIN " + std::to_string(kBlackbodyMinKelvin) +
-             "\n#define BLACKBODY_MAX " + std::to_string(kBlackbodyMaxKelvin) + "\n";
+             "\n#define BLACKBODY_MAX " + std::to_string(kBlackbodyMaxKelvin) +
+             "\n#define BLACKBODY_SCALE " + glslFloat(kBlackbodyScale) + "\n";
   std::vector<glm::vec4> colours(256);
   for (std::size_t i = 0; i < colours.size(); ++i)
     colours[i] = glm::vec4(glm::vec3(blackbodyColor(kBlackbodyMinKelvin + (kBlackbodyMaxKelvin - kBlackbodyMinKelvin) *
@@ -326,9 +347,6 @@ GpuVolume Renderer::upload(const Volume& volume) const {
     for (const auto& c : volume.worldCorners()) gpu.cornersLocal.push_back(c - gpu.originWorld);
     std::tie(gpu.worldMin, gpu.worldMax) = volume.worldBounds();
     gpu.diagonalWorld = glm::length(gpu.cornersLocal[7] - gpu.cornersLocal[0]);
-    gpu.minVoxelWorld = std::min({glm::length(glm::dvec3(volume.worldFromIndex[0])),
-                                  glm::length(glm::dvec3(volume.worldFromIndex[1])),
-                                  glm::length(glm::dvec3(volume.worldFromIndex[2]))});
     // Block b covers voxel coordinates [b*B, (b+1)*B]: every voxel a trilinear sample there reads.
     gpu.blocks = glm::max(glm::ivec3(1), (volume.dims - 1 + kBlock - 1) / kBlock);
     blockMax.assign(std::size_t(gpu.blocks.x) * gpu.blocks.y * gpu.blocks.z, 0.0f);
@@ -352,16 +370,7 @@ GpuVolume Renderer::upload(const Volume& volume) const {
               }
         }
   }
-  const float* densityData = gpu.empty ? density.data() : volume.density.data();
-  gpu.density = createTexture(GL_TEXTURE_3D);
-  glTextureStorage3D(gpu.density.name(), 1, GL_R32F, gpu.dims.x, gpu.dims.y, gpu.dims.z);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  glTextureSubImage3D(gpu.density.name(), 0, 0, 0, 0, gpu.dims.x, gpu.dims.y, gpu.dims.z, GL_RED, GL_FLOAT,
-                      densityData);
-  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-    glTextureParameteri(gpu.density.name(), wrap, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(gpu.density.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(gpu.density.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  gpu.density = voxelTexture(gpu.dims, gpu.empty ? density.data() : volume.density.data());
   gpu.blockMax = createTexture(GL_TEXTURE_3D);
   glTextureStorage3D(gpu.blockMax.name(), 1, GL_R32F, gpu.blocks.x, gpu.blocks.y, gpu.blocks.z);
   glTextureSubImage3D(gpu.blockMax.name(), 0, 0, 0, 0, gpu.blocks.x, gpu.blocks.y, gpu.blocks.z, GL_RED, GL_FLOAT,
@@ -370,14 +379,7 @@ GpuVolume Renderer::upload(const Volume& volume) const {
   glTextureParameteri(gpu.blockMax.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   gpu.bytes = (std::uint64_t(gpu.dims.x) * gpu.dims.y * gpu.dims.z + blockMax.size()) * sizeof(float);
   if (!gpu.empty && !volume.emission.empty()) {
-    gpu.emission = createTexture(GL_TEXTURE_3D);
-    glTextureStorage3D(gpu.emission.name(), 1, GL_R32F, gpu.dims.x, gpu.dims.y, gpu.dims.z);
-    glTextureSubImage3D(gpu.emission.name(), 0, 0, 0, 0, gpu.dims.x, gpu.dims.y, gpu.dims.z, GL_RED, GL_FLOAT,
-                        volume.emission.data());
-    for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-      glTextureParameteri(gpu.emission.name(), wrap, GL_CLAMP_TO_EDGE);
-    glTextureParameteri(gpu.emission.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(gpu.emission.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    gpu.emission = voxelTexture(gpu.dims, volume.emission.data());
     gpu.bytes += std::uint64_t(gpu.dims.x) * gpu.dims.y * gpu.dims.z * sizeof(float);
   }
   checkGl("volume upload");

@@ -101,7 +101,6 @@ struct GpuVolume {
   std::vector<glm::dvec3> cornersLocal;  // the medium box's 8 corners
   glm::dvec3 worldMin{0}, worldMax{0};    // the axis-aligned world box around them
   double diagonalWorld = 1;
-  double minVoxelWorld = 1;  // shortest voxel edge in world units
   std::uint64_t bytes = 0;
 };
 

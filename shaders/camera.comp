@@ -45,7 +45,7 @@ vec3 emissionAt(vec3 v) {
   float u = clamp((kelvin - BLACKBODY_MIN) / (BLACKBODY_MAX - BLACKBODY_MIN), 0.0, 1.0);
   vec3 colour = textureLod(blackbodyTex, (u * (texels - 1.0) + 0.5) / texels, 0.0).rgb;
   float t2 = kelvin * kelvin;
-  return emissionScale.x * (5.670373e-14 / PI) * t2 * t2 * colour;
+  return emissionScale.x * BLACKBODY_SCALE * t2 * t2 * colour;
 }
 
 const float TAU_MAX = 80.0;  // optical depths are clamped here: e^-80 is 0 for any output
