@@ -3,6 +3,7 @@
 // leave-out saves at preview quality (the same render with the part switched off). Prints
 // Markdown tables; docs/PERFORMANCE.md records its output.
 //   haze-bench [--volume FILE] [--runs N] [--width W --height H] [--reference-steps N]
+//              [--presets draft,preview,final] [--presets-only]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -45,13 +46,22 @@ Scene denseSmoke(int width, int height, int lights = 1) {
 int main(int argc, char** argv) {
   std::string file = HAZE_BENCH_VOLUME;
   int runs = 5, width = 640, height = 360, referenceSteps = 1024;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  std::vector<std::string> presets = {"draft", "preview", "final"};
+  bool presetsOnly = false;  // the first table only: no light counts, no leave-outs
+  for (int i = 1; i < argc; i += 2) {
     std::string arg = argv[i];
+    if (arg == "--presets-only") {
+      presetsOnly = true;
+      --i;
+      continue;
+    }
+    if (i + 1 >= argc) { std::cerr << "haze-bench: " << arg << " needs a value\n"; return 2; }
     if (arg == "--volume") file = argv[i + 1];
     else if (arg == "--runs") runs = std::stoi(argv[i + 1]);
     else if (arg == "--width") width = std::stoi(argv[i + 1]);
     else if (arg == "--height") height = std::stoi(argv[i + 1]);
     else if (arg == "--reference-steps") referenceSteps = std::stoi(argv[i + 1]);
+    else if (arg == "--presets") presets = bench::splitList(argv[i + 1]);
     else { std::cerr << "haze-bench: unknown option " << arg << "\n"; return 2; }
   }
   try {
@@ -71,7 +81,8 @@ int main(int argc, char** argv) {
                 referenceSteps, 2 * referenceSteps, referenceError);
     std::printf("| quality | pass | median ms | x unlit march | x dual camera | relative RMSE vs reference |\n");
     std::printf("|---|---|---:|---:|---:|---:|\n");
-    for (const char* preset : {"draft", "preview", "final"}) {
+    for (const std::string& name : presets) {
+      const char* preset = name.c_str();
       scene.quality = qualityPreset(preset);
       Scene unlit = scene;
       unlit.lights.clear();
@@ -99,6 +110,8 @@ int main(int argc, char** argv) {
       std::printf("| %s | dual render | %.1f | %.2f | 1.00 | %.4f |\n", preset, dualMs, dualMs / floorMs, dualError);
       std::fflush(stdout);
     }
+
+    if (presetsOnly) return 0;
 
     // Cost against the number of lights: suns spread around the vertical axis, preview.
     std::printf("\n| suns | afm camera ms (maps built) | x 1 sun | dual camera ms | x 1 sun |\n|---:|---:|---:|---:|---:|\n");

@@ -17,6 +17,16 @@ inline double median(std::vector<double> values) {
   return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
+// "a,b,c" -> {"a", "b", "c"}: list-valued options.
+inline std::vector<std::string> splitList(const std::string& text) {
+  std::vector<std::string> items;
+  std::size_t start = 0;
+  for (std::size_t comma; (comma = text.find(',', start)) != std::string::npos; start = comma + 1)
+    items.push_back(text.substr(start, comma - start));
+  items.push_back(text.substr(start));
+  return items;
+}
+
 // Median milliseconds of `pass` over `runs` calls of render(times), after one warm-up call
 // (llvmpipe compiles a program at its first dispatch). 0 when the pass never ran.
 template <typename Render>

@@ -20,7 +20,8 @@ constexpr int kMaxLights = Limits::kMaxLights;  // sampler arrays in camera.comp
 static_assert(kMaxLights == 8, "camera.comp keeps the march state of 8 lights in two RGBA images");
 constexpr int kBlock = 8;                       // empty-space block edge, in voxels
 // Texture units: density, block maxima, light maps, shadow maps, emission, blackbody colours.
-constexpr int kEmissionUnit = 2 + 2 * kMaxLights;
+constexpr int kLightMapUnit = 2, kShadowMapUnit = 3;  // every light's maps, one array each
+constexpr int kEmissionUnit = 4;
 constexpr int kTextureUnits = kEmissionUnit + 2;
 
 struct SolidGpu {
@@ -46,6 +47,42 @@ void setVolumeUniforms(GLuint program, const GpuVolume& volume, const Scene& sce
   set(program, "sceneEpsilon", float(1e-5 * volume.diagonalWorld));
   glBindTextureUnit(0, volume.density.name());
   glBindTextureUnit(1, volume.blockMax.name());
+}
+
+// The layers of same-sized, same-format 2D arrays, one after another in a new array (an
+// empty texture for one or none: the caller binds that one itself).
+Texture stackLayers(const std::vector<const Texture*>& parts) {
+  if (parts.size() < 2) return Texture{};
+  GLint width = 0, height = 0, format = 0, total = 0;
+  for (const Texture* part : parts) {
+    GLint depth = 0;
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_WIDTH, &width);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_HEIGHT, &height);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
+    total += depth;
+  }
+  GLint maxLayers = 0;
+  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
+  if (total > maxLayers)
+    throw Error(ErrorCode::GpuUnavailable, "lights", "the lights' maps need " + std::to_string(total) +
+                                                         " texture layers; this GL offers " + std::to_string(maxLayers));
+  Texture stacked = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(stacked.name(), 1, GLenum(format), width, height, total);
+  for (GLenum parameter : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) {
+    GLint value = 0;
+    glGetTextureParameteriv(parts[0]->name(), parameter, &value);
+    glTextureParameteri(stacked.name(), parameter, value);
+  }
+  GLint layer = 0;
+  for (const Texture* part : parts) {
+    GLint depth = 0;
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
+    glCopyImageSubData(part->name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0, 0, stacked.name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0,
+                       layer, width, height, depth);
+    layer += depth;
+  }
+  return stacked;
 }
 
 Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume) {
@@ -281,7 +318,8 @@ Renderer::Renderer() {
                                                    " compute texture units; Haze needs " + std::to_string(kTextureUnits));
   defines_ = "#define BLOCK " + std::to_string(kBlock) + "\n#define MAX_LIGHTS " + std::to_string(kMaxLights) +
              "\n#define MAX_SOLIDS " + std::to_string(Limits::kMaxSolids) +
-             "\n#define SHADOW_MAP_BINDING " + std::to_string(2 + kMaxLights) +
+             "\n#define LIGHT_MAP_BINDING " + std::to_string(kLightMapUnit) +
+             "\n#define SHADOW_MAP_BINDING " + std::to_string(kShadowMapUnit) +
              "\n#define EMISSION_BINDING " + std::to_string(kEmissionUnit) +
              "\n#define BLACKBODY_BINDING " + std::to_string(kEmissionUnit + 1) +
              "\n#define BLACKBODY_MIN " + std::to_string(kBlackbodyMinKelvin) +
@@ -490,6 +528,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   if (!scene.camera && !volume.empty) camera = frameCamera(volume.worldMin, volume.worldMax);
 
   std::vector<LightGpu> lightData;
+  int firstFace = 0;
   for (std::size_t i = 0; i < scene.lights.size(); ++i) {
     LightGpu g = lightBasics(scene.lights[i], volume);
     if (afm) {
@@ -498,6 +537,8 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
       fitted.params.x = g.params.x;    // spot cone: applied here, not baked into the map
       fitted.direction.w = g.direction.w;
       g = fitted;
+      g.position.w = float(firstFace);  // where its faces start in the stacked layers
+      firstFace += int(g.params.y);
     }
     lightData.push_back(g);
   }
@@ -511,11 +552,23 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   GLuint program = afm ? afmProgram(scene.quality.map, scene.quality.coefficients).name() : dualProgram_.name();
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
-  if (afm)
-    for (std::size_t i = 0; i < maps.size(); ++i) {
-      glBindTextureUnit(GLuint(2 + i), maps[i]->attenuation.name());
-      glBindTextureUnit(GLuint(2 + kMaxLights + i), maps[i]->shadow.name());
+  // One array of every light's map layers (and one of shadow layers): a dynamically indexed
+  // array of samplers costs llvmpipe a third of the camera pass, even in programs that never
+  // read a map. With one light its own textures serve.
+  Texture attenuationLayers, shadowLayers;
+  if (afm && !maps.empty()) {
+    std::vector<const Texture*> attenuation, shadow;
+    for (const LightMap* map : maps) {
+      attenuation.push_back(&map->attenuation);
+      shadow.push_back(&map->shadow);
     }
+    attenuationLayers = stackLayers(attenuation);
+    glBindTextureUnit(kLightMapUnit, maps.size() == 1 ? maps[0]->attenuation.name() : attenuationLayers.name());
+    if (!scene.solids.empty()) {
+      shadowLayers = stackLayers(shadow);
+      glBindTextureUnit(kShadowMapUnit, maps.size() == 1 ? maps[0]->shadow.name() : shadowLayers.name());
+    }
+  }
   glm::dvec3 right = glm::cross(camera.forward, camera.up);
   set(program, "cameraPosition", glm::vec3(camera.position - volume.originWorld));
   set(program, "cameraForward", glm::vec3(camera.forward));

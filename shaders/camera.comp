@@ -57,8 +57,9 @@ float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
 }
 
 #ifdef METHOD_AFM
-layout(binding = 2) uniform sampler2DArray lightMaps[MAX_LIGHTS];
-layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAX_LIGHTS];
+// Every light's map layers, one light after another (LightData.position.w: its first face).
+layout(binding = LIGHT_MAP_BINDING) uniform sampler2DArray lightMaps;
+layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps;
 
 #ifdef CHANNELS
 // Optical depth from x toward light i, read from its levels map (0 outside it).
@@ -67,20 +68,20 @@ float lightOpticalDepth(int i, vec3 x) {
   vec3 uvFace;
   float s, texelWorld;
   if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
-  return min(levelsLookup(lightMaps[i], uvFace, s, L.map.w), TAU_MAX);
+  return min(levelsLookup(lightMaps, uvFace, s, L.map.w), TAU_MAX);
 }
 #else
 
 // Light transmittance at depth s reconstructed from one map texel: 1 before Kstart, the cosine
 // series on [Kstart, Kcut] (in the warped u), then optical depth continuing straight at the extinction found at Kcut.
-float texelTransmittance(int i, ivec3 texel, float s, bool transmittanceBasis) {
-  vec4 range = texelFetch(lightMaps[i], texel, 0);  // Kstart, Kcut, tau(Kcut), sigma(Kcut)
+float texelTransmittance(ivec3 texel, float s, bool transmittanceBasis) {
+  vec4 range = texelFetch(lightMaps, texel, 0);  // Kstart, Kcut, tau(Kcut), sigma(Kcut)
   if (s <= range.x || !(range.y > range.x)) return 1.0;
   float x01 = (s - range.x) / (range.y - range.x);
   if (x01 >= 1.0) return exp(-min(range.z + range.w * (s - range.y), TAU_MAX));
-  vec3 knots = texelFetch(lightMaps[i], texel + ivec3(0, 0, 1), 0).xyz;
+  vec3 knots = texelFetch(lightMaps, texel + ivec3(0, 0, 1), 0).xyz;
   vec4 c[COEFFICIENTS / 4];
-  for (int j = 0; j < COEFFICIENTS / 4; ++j) c[j] = texelFetch(lightMaps[i], texel + ivec3(0, 0, 2 + j), 0);
+  for (int j = 0; j < COEFFICIENTS / 4; ++j) c[j] = texelFetch(lightMaps, texel + ivec3(0, 0, 2 + j), 0);
   return seriesTransmittance(c, warpToU(knots, x01), transmittanceBasis, range.z);
 }
 
@@ -103,7 +104,7 @@ float lightOpticalDepth(int i, vec3 x) {
     float weight = (offset.x == 1 ? w.x : 1.0 - w.x) * (offset.y == 1 ? w.y : 1.0 - w.y);
     if (weight == 0.0) continue;
     ivec3 texel = ivec3(clamp(base + offset, ivec2(0), ivec2(size - 1)), layer);
-    transmittance += weight * texelTransmittance(i, texel, s, L.map.z == 1.0);
+    transmittance += weight * texelTransmittance(texel, s, L.map.z == 1.0);
   }
   return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
 }
@@ -119,8 +120,8 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
   bool inMap = mapCoord(L, x, uvFace, s, texelWorld);
   if (inMap && dot(normal, normal) > 0.0) inMap = mapCoord(L, x + normal * 1.5 * texelWorld, uvFace, s, texelWorld);
   if (!inMap) return castShadowRay(x, normal, toLight, distance);
-  vec2 size = vec2(textureSize(shadowMaps[i], 0).xy);
-  float depth = texelFetch(shadowMaps[i], ivec3(min(uvFace.xy * size, size - 1.0), uvFace.z), 0).r;
+  vec2 size = vec2(textureSize(shadowMaps, 0).xy);
+  float depth = texelFetch(shadowMaps, ivec3(min(uvFace.xy * size, size - 1.0), uvFace.z), 0).r;
   return s <= depth + 2.0 * texelWorld ? 1.0 : 0.0;
 }
 
