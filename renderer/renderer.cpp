@@ -266,9 +266,11 @@ MapReport analyseLightMap(const LightMap& map) {
       for (int k = 0; k < map.coefficientCount; ++k)
         c[k] = data[std::size_t(face * perFace + (levels ? 0 : 2) + k / 4) * layerFloats + texel * 4 + k % 4];
       const float* range = &data[std::size_t(face * perFace) * layerFloats + texel * 4];
-      // Levels: c = Kstart, Kend, A, knot depths (shaders/levels.glsl); DCT: the series.
+      // Levels: c = Kstart, Kend, G, knot depths (shaders/levels.glsl); DCT: the series.
       if (levels ? !(c[2] > 0 && c[1] > c[0]) : !(range[1] > range[0])) continue;
-      const double tauCut = range[2], lowestT = levels ? 1 - c[2] : std::exp(-tauCut);
+      // Levels: tau at level g is g / (1 - g) (shaders/levels.glsl).
+      auto tauOfLevel = [](double g) { return g / (1 - g); };
+      const double tauCut = range[2], lowestT = std::exp(-(levels ? tauOfLevel(c[2]) : tauCut));
       const int knots = map.coefficientCount - 2;
       double lowest = 1, rise = 0;
       for (int p = 0; p < kPoints; ++p) {
@@ -283,7 +285,7 @@ MapReport analyseLightMap(const LightMap& map) {
             else hi = std::min(hi, c[j + 2]);
           }
           double f = hi > lo ? std::clamp((x - lo) / (hi - lo), 0.0, 1.0) : 1.0;
-          double tauLo = -std::log(1 - double(n) / knots * c[2]), tauHi = -std::log(1 - double(n + 1) / knots * c[2]);
+          double tauLo = tauOfLevel(double(n) / knots * c[2]), tauHi = tauOfLevel(double(n + 1) / knots * c[2]);
           raw = std::exp(-(tauLo + f * (tauHi - tauLo)));
         } else {
           // The series at x by the Chebyshev recurrence, as shaders/common.glsl evaluates it.

@@ -1,20 +1,31 @@
-// The levels map (MapKind::Levels): per texel, where along its light ray the transmittance T
-// crosses N = CHANNELS - 2 fixed fractions of the way from 1 down to T_last, the ray's
-// transmittance past the medium (floored at e^-TAU_CUT):
-//   T_j = 1 - (j / N) A,  A = 1 - T_last,  j = 0 .. N,
-// knot 0 at Kstart (where the medium starts), knot N at Kend (where it ends, or where T
-// reaches the floor). Before Kstart T = 1; between knots a monotone cubic in tau; past Kend T_last,
-// or, where the ray was cut at TAU_CUT, tau going on at the last segment's slope. T never
-// rises along a ray: knots are sorted and the cubic is monotone.
+// The levels map (MapKind::Levels): per texel, where along its light ray the optical depth tau
+// crosses N = CHANNELS - 2 fixed fractions of the way up to tau_last, the ray's optical depth
+// past the medium (capped at TAU_CUT), the fractions taken of g(tau) = tau / (1 + tau):
+//   g_j = (j / N) G,  G = g(tau_last),  tau_j = g_j / (1 - g_j),  j = 0 .. N,
+// knot 0 at Kstart (where the medium starts), knot N at Kend (where it ends, or where tau
+// reaches the cap). g is 1 - T to first order, so knots are as dense as T-levels where the light
+// is bright, yet they reach further into the dark tail, and tau_j needs no logarithm: one
+// division (the lookup's cost on llvmpipe is its arithmetic, not its fetches). Before Kstart
+// tau = 0; between knots a monotone cubic in tau; past Kend tau_last, or, where the ray was cut,
+// tau going on at the last segment's slope. T never rises along a ray: knots are sorted and the
+// cubic is monotone.
 // Channels, four a layer, all unorm16 (depths over [0, the light's depth range]):
-//   Kstart, Kend, A, depth of knot 1, ..., depth of knot N - 1.
+//   Kstart, Kend, G, depth of knot 1, ..., depth of knot N - 1.
 #ifdef CHANNELS
 const int LEVEL_LAYERS = CHANNELS / 4;
 const int LEVELS = CHANNELS - 2;
 
-// Optical depth at knot j of a map with absorbed fraction A: -ln T_j.
-float knotTau(int j, float absorbed) {
-  return -log(1.0 - float(j) / float(LEVELS) * absorbed);
+// g(tau) = tau / (1 + tau) and its inverse.
+float levelOf(float tau) {
+  return tau / (1.0 + tau);
+}
+float tauOfLevel(float g) {
+  return g / (1.0 - g);
+}
+
+// Optical depth at knot j of a map whose last level is G.
+float knotTau(int j, float lastLevel) {
+  return tauOfLevel(float(j) / float(LEVELS) * lastLevel);
 }
 
 // Fritsch-Butland slope at a knot from the secant slopes either side: their harmonic mean,
@@ -24,48 +35,54 @@ float knotSlope(float left, float right) {
 }
 
 // Optical depth at normalized depth x from one texel's channels, or from a blend of several:
-// T_j is linear in A, so blending channels blends knots, (depth, T) pairs, index by index.
+// g_j is linear in G, so blending channels blends knots, (depth, g) pairs, index by index.
 // The cubic runs in tau: constant extinction makes tau linear, while T spans a factor of
 // hundreds over a dense ray's last segment, where a cubic in T would be far off.
 float levelsOpticalDepth(vec4 layers[LEVEL_LAYERS], float x) {
-  vec4 head = layers[0];  // Kstart, Kend, A, knot 1
-  float absorbed = head.z;
-  if (x <= head.x || absorbed <= 0.0) return 0.0;
+  vec4 head = layers[0];  // Kstart, Kend, G, knot 1
+  float lastLevel = head.z;
+  if (x <= head.x || lastLevel <= 0.0) return 0.0;
   if (x >= head.y) {
     // Past Kend. A cut ray goes on at its last segment's slope (a view step across a dense
-    // skin weighs its light by the tau it reaches at its end); A is 16-bit, so tau(A) is
-    // only good to +-0.05 at the cut, hence the ramp.
-    float tauEnd = -log(1.0 - absorbed);
+    // skin weighs its light by the tau it reaches at its end); the ramp keeps a blend of cut
+    // and uncut neighbours continuous.
+    float tauEnd = tauOfLevel(lastLevel);
     float cut = clamp((tauEnd - (TAU_CUT - 1.0)) / 0.5, 0.0, 1.0);
     if (cut == 0.0) return tauEnd;
     float lastKnot = layers[LEVEL_LAYERS - 1].w;
-    float slope = (tauEnd - knotTau(LEVELS - 1, absorbed)) / max(head.y - lastKnot, 1e-7);
+    float slope = (tauEnd - knotTau(LEVELS - 1, lastLevel)) / max(head.y - lastKnot, 1e-7);
     return tauEnd + cut * slope * (x - head.y);
   }
-  // Knots n - 1, n, n + 1, n + 2 around x (knot n <= x < knot n + 1); a missing outer
-  // neighbour (-1) makes that end's slope the secant's.
-  float before = -1.0, lo = head.x, hi = head.y, after = -1.0;
-  int n = 0, above = 0;
-  for (int l = 0; l < LEVEL_LAYERS; ++l)
-    for (int k = l == 0 ? 3 : 0; k < 4; ++k) {
-      float knot = layers[l][k];
-      if (knot <= x) {
-        before = lo;
-        lo = knot;
-        n = 4 * l + k - 2;
-      } else {
-        if (above == 0) hi = knot;
-        else if (above == 1) after = knot;
-        ++above;
-      }
-    }
-  if (above == 1) after = head.y;  // knot N, Kend, follows the last inner knot
+  // Knots n - 1, n, n + 1, n + 2 around x (knot n <= x < knot n + 1), found with vector
+  // compares only (a loop indexing the channels one by one costs llvmpipe more than the rest of
+  // the lookup); a missing outer neighbour (-1) makes that end's slope the secant's. Knots at
+  // equal depths count once as neighbours: the slopes stay within the monotone range.
+  const vec4 NONE = vec4(2.0);  // above every depth: Kstart, Kend and G are not inner knots
+  float lo = head.x, hi = head.y;
+  int n = 0;
+  for (int l = 0; l < LEVEL_LAYERS; ++l) {
+    vec4 knots = l == 0 ? vec4(NONE.xyz, head.w) : layers[l];
+    bvec4 below = lessThanEqual(knots, vec4(x));
+    n += int(dot(vec4(below), vec4(1.0)));
+    vec4 under = mix(vec4(-1.0), knots, below), over = mix(knots, NONE, below);
+    lo = max(lo, max(max(under.x, under.y), max(under.z, under.w)));
+    hi = min(hi, min(min(over.x, over.y), min(over.z, over.w)));
+  }
+  float before = n > 0 ? head.x : -1.0, after = hi < head.y ? head.y : -1.0;
+  for (int l = 0; l < LEVEL_LAYERS; ++l) {
+    vec4 knots = l == 0 ? vec4(NONE.xyz, head.w) : layers[l];
+    vec4 under = mix(vec4(-1.0), knots, lessThan(knots, vec4(lo)));
+    vec4 over = mix(NONE, knots, greaterThan(knots, vec4(hi)));
+    before = max(before, max(max(under.x, under.y), max(under.z, under.w)));
+    after = min(after < 0.0 ? 2.0 : after, min(min(over.x, over.y), min(over.z, over.w)));
+  }
+  if (after > 1.5) after = -1.0;
   const float TINY = 1e-7;
-  float tauLo = knotTau(n, absorbed), tauHi = knotTau(n + 1, absorbed);
+  float tauLo = knotTau(n, lastLevel), tauHi = knotTau(n + 1, lastLevel);
   float h = max(hi - lo, TINY);
   float secant = (tauHi - tauLo) / h;
-  float slopeLo = before >= 0.0 ? knotSlope((tauLo - knotTau(n - 1, absorbed)) / max(lo - before, TINY), secant) : secant;
-  float slopeHi = above >= 1 ? knotSlope(secant, (knotTau(n + 2, absorbed) - tauHi) / max(after - hi, TINY)) : secant;
+  float slopeLo = before >= 0.0 ? knotSlope((tauLo - knotTau(n - 1, lastLevel)) / max(lo - before, TINY), secant) : secant;
+  float slopeHi = after >= 0.0 ? knotSlope(secant, (knotTau(n + 2, lastLevel) - tauHi) / max(after - hi, TINY)) : secant;
   float t = clamp((x - lo) / h, 0.0, 1.0);
   float t2 = t * t, t3 = t2 * t;
   return (2.0 * t3 - 3.0 * t2 + 1.0) * tauLo + (t3 - 2.0 * t2 + t) * h * slopeLo + (-2.0 * t3 + 3.0 * t2) * tauHi +

@@ -73,12 +73,12 @@ void main() {
 
   // Two marches over the same samples. Pass 0: Kstart (the first sample with medium), Kend
   // (the end of the last one, or where tau reaches TAU_CUT) and the optical depth reached.
-  // Pass 1: the depth of each knot j = 1 .. N - 1, where tau reaches -ln(1 - (j / N) A).
+  // Pass 1: the depth of each knot j = 1 .. N - 1, where tau reaches knotTau(j, G).
   // A step whose optical depth could exceed STIFF_STEP is marched in SUBSTEPS parts, so a
   // medium that extinguishes the light within a step still gets its knots where they are.
   const float STIFF_STEP = 0.25;
   const int SUBSTEPS = 16;
-  float kstart = -1.0, kend = kin, absorbed = 0.0;
+  float kstart = -1.0, kend = kin, lastLevel = 0.0;
   float depthScale = 1.0 / L.map.w;
   int j = 1;
   float tauKnot = 0.0;
@@ -109,7 +109,7 @@ void main() {
           while (j < LEVELS && tauAfter >= tauKnot) {
             channels[j + 2] = (start + (tauKnot - tauBefore) / dtau * subDt) * depthScale;
             ++j;
-            tauKnot = -log(1.0 - float(j) / float(LEVELS) * absorbed);
+            tauKnot = knotTau(j, lastLevel);
           }
           done = j >= LEVELS;
         }
@@ -117,13 +117,13 @@ void main() {
       }
     }
     if (pass == 1) break;
-    absorbed = 1.0 - exp(-tauBefore);
-    if (kstart < 0.0 || !(absorbed > 0.0)) break;
+    lastLevel = levelOf(tauBefore);
+    if (kstart < 0.0 || !(lastLevel > 0.0)) break;
     channels[0] = kstart * depthScale;
     channels[1] = kend * depthScale;
-    channels[2] = absorbed;
+    channels[2] = lastLevel;
     for (int c = 3; c < CHANNELS; ++c) channels[c] = channels[1];  // knots the sums miss by rounding
-    tauKnot = -log(1.0 - absorbed / float(LEVELS));
+    tauKnot = knotTau(1, lastLevel);
   }
   store(texel, base, channels);
 }
