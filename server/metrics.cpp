@@ -50,6 +50,7 @@ std::string Metrics::text(const RenderStats& r, std::size_t storedVolumes, std::
       << "# TYPE haze_gpu_volume_loads_total counter\nhaze_gpu_volume_loads_total " << r.volumeLoads << "\n"
       << "# TYPE haze_gpu_volume_evictions_total counter\nhaze_gpu_volume_evictions_total " << r.volumeEvictions << "\n"
       << "# TYPE haze_queue_depth gauge\nhaze_queue_depth " << r.queueDepth << "\n"
+      << "# TYPE haze_renders_in_flight gauge\nhaze_renders_in_flight " << r.inFlight << "\n"
       << "# TYPE haze_stored_volumes gauge\nhaze_stored_volumes " << storedVolumes << "\n"
       << "# TYPE haze_stored_volume_bytes gauge\nhaze_stored_volume_bytes " << storedBytes << "\n";
   return out.str();

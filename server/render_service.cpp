@@ -63,8 +63,13 @@ void RenderService::run() {
       if (queue_.empty()) break;  // stopping, and every queued job has run
       task = std::move(queue_.front());
       queue_.pop_front();
+      stats_.inFlight = 1;
     }
     task();  // exceptions land in the job's future
+    {
+      std::lock_guard lock(mutex_);
+      stats_.inFlight = 0;
+    }
     while (renderer_ && glGetError() != GL_NO_ERROR) {
     }  // a failed job leaves no GL error to the next
   }

@@ -33,6 +33,7 @@ struct RenderStats {
   std::uint64_t afmHits = 0, afmMisses = 0, afmEvictions = 0, afmBytes = 0;
   std::uint64_t volumeLoads = 0, volumeEvictions = 0, volumeBytes = 0;
   std::size_t queueDepth = 0;
+  int inFlight = 0;  // renders running now (0 or 1: one render thread)
 };
 
 class RenderService {

@@ -346,9 +346,17 @@ TEST(Server, SigtermLetsTheRenderInFlightFinish) {
     auto r = render(client, slow);
     status = r ? r->status : -1;
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the render is under way
+  // Signal only once the render thread is busy with it (a fixed sleep would let a fast GPU
+  // finish first, and the test would test nothing).
+  bool seen = false;
+  for (auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+       !seen && status == 0 && std::chrono::steady_clock::now() < until;) {
+    auto metrics = c.Get("/metrics");
+    seen = metrics && metrics->body.find("haze_renders_in_flight 1") != std::string::npos;
+  }
   int exit = server.stop(SIGTERM);
   inFlight.join();
+  ASSERT_TRUE(seen) << "the render was never seen in flight (status " << status << ")";
   EXPECT_TRUE(WIFEXITED(exit) && WEXITSTATUS(exit) == 0) << "wait status " << exit;
   EXPECT_EQ(status, 200);
 }
