@@ -34,6 +34,7 @@ pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 include(cmake/EmbedShaders.cmake)
 
+add_subdirectory(common)
 add_subdirectory(renderer)
 add_subdirectory(server)
 add_subdirectory(client)

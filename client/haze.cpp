@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "sha256.h"
+#include "volume_id.h"
 
 namespace {
 
@@ -95,10 +96,6 @@ class Connection {
   httplib::Headers headers_;
 };
 
-bool isVolumeId(const std::string& s) {
-  return s.size() == 64 && s.find_first_not_of("0123456789abcdef") == std::string::npos;
-}
-
 int render(Connection& server, const fs::path& scenePath, const fs::path& outPath) {
   const std::string extension = outPath.extension().string();
   if (extension != ".png" && extension != ".exr") throw Failure{2, outPath.string() + ": the output must end in .png or .exr"};
@@ -106,7 +103,7 @@ int render(Connection& server, const fs::path& scenePath, const fs::path& outPat
   if (!scene.is_object() || !scene.contains("volume") || !scene["volume"].is_string())
     throw Failure{2, scenePath.string() + ": not a scene (a JSON object with a \"volume\" string)"};
   std::string volume = scene["volume"];
-  if (!isVolumeId(volume)) {  // a local file: upload it unless the server has its bytes
+  if (!haze::isVolumeId(volume)) {  // a local file: upload it unless the server has its bytes
     fs::path file = fs::path(volume).is_relative() ? scenePath.parent_path() / volume : fs::path(volume);
     std::string bytes = readFile(file);
     volume = haze::sha256Hex(bytes);

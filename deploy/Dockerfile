@@ -1,6 +1,7 @@
 # Haze in a container: a build stage with the packages of scripts/bootstrap and a slim runtime
-# with the three programs, Mesa's llvmpipe (EGL surfaceless) and, under the NVIDIA container
-# toolkit, the GPU through EGL's device platform. Configuration only through HAZE_* variables.
+# with the programs (haze-inspect, the child that reads uploads, beside haze-server), Mesa's
+# llvmpipe (EGL surfaceless) and, under the NVIDIA container toolkit, the GPU through EGL's
+# device platform. Configuration only through HAZE_* variables.
 #   podman build -f deploy/Dockerfile -t haze .        (or docker build; see docs/DEPLOY.md)
 #   --build-arg RUN_TESTS=1 also runs the test suite in the build stage.
 FROM debian:bookworm-slim AS build
@@ -10,7 +11,7 @@ RUN /src/scripts/bootstrap build && rm -rf /var/lib/apt/lists/*
 COPY . /src
 WORKDIR /src
 RUN cmake --preset release \
- && cmake --build --preset release --target haze-server haze haze-render \
+ && cmake --build --preset release --target haze-server haze-inspect haze haze-render \
  && if [ "$RUN_TESTS" = 1 ]; then cmake --build --preset release && ctest --test-dir build -E 'scale_out|k8s' --output-on-failure; fi
 
 FROM debian:bookworm-slim
@@ -21,7 +22,7 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /var/lib/haze --shell /usr/sbin/nologin haze \
  && mkdir -p /var/lib/haze && chown haze:haze /var/lib/haze
-COPY --from=build /src/build/bin/haze-server /src/build/bin/haze /src/build/bin/haze-render /usr/local/bin/
+COPY --from=build /src/build/bin/haze-server /src/build/bin/haze-inspect /src/build/bin/haze /src/build/bin/haze-render /usr/local/bin/
 ENV HAZE_HOST=0.0.0.0 \
     HAZE_PORT=8080 \
     HAZE_DATA_DIR=/var/lib/haze \

@@ -63,7 +63,8 @@ class ObjectReader {
     for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
     bad(field(key), "must be one of " + list + " (got '" + s + "')");
   }
-  glm::dvec3 vec3(const std::string& key, glm::dvec3 fallback, double lo = -INFINITY, double hi = INFINITY) {
+  glm::dvec3 vec3(const std::string& key, glm::dvec3 fallback, double lo = -Limits::kMaxCoordinate,
+                  double hi = Limits::kMaxCoordinate) {
     if (!has(key)) return fallback;
     return checkVec3(get(key), field(key), lo, hi);
   }
@@ -127,7 +128,7 @@ Camera readCamera(const json& value) {
     glm::dmat4 cameraToWorld;
     for (int i = 0; i < 16; ++i)
       cameraToWorld[i / 4][i % 4] = ObjectReader::checkNumber(m[i], "camera.matrix[" + std::to_string(i) + "]",
-                                                              -INFINITY, INFINITY, false, false);
+                                                              -Limits::kMaxCoordinate, Limits::kMaxCoordinate, false, false);
     glm::dvec3 back(cameraToWorld[2]), up(cameraToWorld[1]);
     if (glm::length(back) < 1e-12 || glm::length(glm::cross(up, back)) < 1e-12 * glm::length(up) * glm::length(back))
       bad("camera.matrix", "its rotation part is singular");

@@ -19,6 +19,9 @@ struct Limits {
   static constexpr int kMaxSteps = 4096;
   static constexpr int kMaxLights = 8;
   static constexpr int kMaxSolids = 32;
+  // Positions and points, per coordinate: far beyond any scene, yet their differences and
+  // lengths stay finite in double precision.
+  static constexpr double kMaxCoordinate = 1e15;
 };
 
 struct Camera {

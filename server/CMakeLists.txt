@@ -1,6 +1,11 @@
-add_library(haze_sha256 STATIC sha256.cpp)
-target_include_directories(haze_sha256 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(haze_sha256 PUBLIC OpenSSL::Crypto PRIVATE haze_options)
+# The store and the child-process reader; haze-inspect must be installed beside haze-server.
+add_library(haze_store STATIC store.cpp inspect.cpp)
+target_include_directories(haze_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(haze_store PUBLIC haze_renderer haze_common nlohmann_json::nlohmann_json PRIVATE haze_options)
 
-add_executable(haze-server main.cpp config.cpp store.cpp render_service.cpp metrics.cpp)
-target_link_libraries(haze-server PRIVATE haze_renderer haze_sha256 haze_options PkgConfig::HTTPLIB Threads::Threads)
+add_executable(haze-inspect inspect_main.cpp)
+target_link_libraries(haze-inspect PRIVATE haze_store haze_options)
+
+add_executable(haze-server main.cpp config.cpp routes.cpp render_service.cpp metrics.cpp)
+target_link_libraries(haze-server PRIVATE haze_store haze_options PkgConfig::HTTPLIB Threads::Threads)
+add_dependencies(haze-server haze-inspect)

@@ -51,8 +51,17 @@ bool parseServerConfig(int argc, char** argv, ServerConfig& c, std::string& usag
        [&](const std::string& v) { c.gpuVolumeBytes = positive("--gpu-volume-mb", v, 1ull << 20); }},
       {"--afm-cache-mb", "HAZE_AFM_CACHE_MB", "GPU memory for cached light maps (default 1024)",
        [&](const std::string& v) { c.afmCacheBytes = positive("--afm-cache-mb", v, 1ull << 20); }},
-      {"--timeout-s", "HAZE_TIMEOUT_S", "socket read and write timeout (default 60)",
+      {"--timeout-s", "HAZE_TIMEOUT_S", "socket read and write timeout: a client silent this long is dropped (default 15)",
        [&](const std::string& v) { c.timeoutSeconds = int(positive("--timeout-s", v)); }},
+      {"--connections", "HAZE_CONNECTIONS", "connections served at once; idle ones hold a slot (default 128)",
+       [&](const std::string& v) { c.connections = int(positive("--connections", v)); }},
+      {"--inspect-memory-mb", "HAZE_INSPECT_MEMORY_MB", "address space of the child that reads an upload (default 2048)",
+       [&](const std::string& v) { c.inspectLimits.addressSpaceBytes = positive("--inspect-memory-mb", v, 1ull << 20); }},
+      {"--inspect-cpu-s", "HAZE_INSPECT_CPU_S", "CPU seconds that child may use (default 8; wall clock: one more)",
+       [&](const std::string& v) {
+         c.inspectLimits.cpuSeconds = int(positive("--inspect-cpu-s", v));
+         c.inspectLimits.wallSeconds = c.inspectLimits.cpuSeconds + 1;
+       }},
   };
   usage = "usage: haze-server [options]\n";
   for (const Option& o : options) usage += std::string("  ") + o.flag + " VALUE (" + o.env + "): " + o.help + "\n";

@@ -4,6 +4,8 @@
 #include <cstdint>
 #include <string>
 
+#include "inspect.h"
+
 namespace haze {
 
 struct ServerConfig {
@@ -16,7 +18,9 @@ struct ServerConfig {
   std::size_t queueCapacity = 16;                  // renders waiting; beyond it 503
   std::uint64_t gpuVolumeBytes = 2048ull << 20;    // resident volumes (LRU)
   std::uint64_t afmCacheBytes = 1024ull << 20;     // cached light maps (LRU)
-  int timeoutSeconds = 60;                         // socket read and write timeouts
+  int timeoutSeconds = 15;                         // socket read and write timeouts
+  int connections = 128;                           // connection threads (idle clients hold one each)
+  InspectLimits inspectLimits;                     // haze-inspect, the child that reads uploads
 };
 
 // Parses flags over environment variables over defaults. Throws std::invalid_argument with a

@@ -88,7 +88,17 @@ const GpuVolume& RenderService::residentVolume(const Scene& scene, PassTimes& ti
       return volumes_.front().volume;
     }
   Stopwatch loadClock;
-  Volume volume = loadVolume(store_.path(scene.volume), scene.grid, kDefaultMaxVolumeBytes, emissionGrid);
+  const std::string file = store_.path(scene.volume).string();
+  Volume volume;
+  try {
+    volume = loadVolume(file, scene.grid, kDefaultMaxVolumeBytes, emissionGrid);
+  } catch (const Error& e) {
+    // The client knows the file as its volume id, not as the server's path.
+    std::string message = e.what();
+    if (!e.subject().empty() && message.rfind(e.subject() + ": ", 0) == 0) message = message.substr(e.subject().size() + 2);
+    for (std::size_t at; (at = message.find(file)) != std::string::npos;) message.replace(at, file.size(), "volume " + scene.volume);
+    throw Error(e.code(), e.subject() == file ? "volume" : e.subject(), message);
+  }
   times.add("load", loadClock.ms());
   Stopwatch uploadClock;
   volumes_.push_front({key, renderer_->upload(volume)});

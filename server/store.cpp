@@ -2,6 +2,7 @@
 #include "store.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <fstream>
@@ -11,6 +12,7 @@
 
 #include "error.h"
 #include "sha256.h"
+#include "volume_id.h"
 #include "volume.h"
 
 namespace haze {
@@ -25,22 +27,55 @@ std::string readFile(const fs::path& file) {
   return buffer.str();
 }
 
-// Writes `bytes` to `file` and flushes them to the disk before returning.
-void writeDurably(const fs::path& file, const std::string& bytes) {
-  int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw Error(ErrorCode::Internal, file.string(), "cannot create the file");
-  std::size_t written = 0;
-  while (written < bytes.size()) {
-    ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n <= 0) {
-      ::close(fd);
-      throw Error(ErrorCode::Internal, file.string(), "write failed (disk full?)");
-    }
-    written += std::size_t(n);
+// An upload's temporary file, locked (flock) for as long as its writer lives: a restart, or
+// another server sharing the folder, removes the ones it can lock, whose writer is gone.
+class TemporaryFile {
+ public:
+  explicit TemporaryFile(fs::path path) : path_(std::move(path)) {
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0) throw Error(ErrorCode::Internal, "", "cannot create a temporary file");
   }
-  bool synced = ::fsync(fd) == 0;
+  ~TemporaryFile() {
+    if (fd_ >= 0) ::close(fd_);
+    if (!kept_) {
+      std::error_code ignored;
+      fs::remove(path_, ignored);
+    }
+  }
+  TemporaryFile(const TemporaryFile&) = delete;
+  TemporaryFile& operator=(const TemporaryFile&) = delete;
+
+  void write(const char* data, std::size_t length) {
+    while (length > 0) {
+      ssize_t n = ::write(fd_, data, length);
+      if (n <= 0) throw Error(ErrorCode::Internal, "", "write failed (disk full?)");
+      data += n;
+      length -= std::size_t(n);
+    }
+  }
+  void sync() {
+    if (::fsync(fd_) != 0) throw Error(ErrorCode::Internal, "", "fsync failed");
+  }
+  // Renames it into place; the lock goes with the descriptor, closed by the destructor.
+  void keepAs(const fs::path& target) {
+    fs::rename(path_, target);
+    kept_ = true;
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  int fd_ = -1;
+  bool kept_ = false;
+};
+
+// True when nobody holds the lock of `file`, i.e. its writer is gone.
+bool abandoned(const fs::path& file) {
+  int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  bool free = ::flock(fd, LOCK_EX | LOCK_NB) == 0;
   ::close(fd);
-  if (!synced) throw Error(ErrorCode::Internal, file.string(), "fsync failed");
+  return free;
 }
 
 void syncDirectory(const fs::path& dir) {
@@ -60,43 +95,14 @@ std::string uniqueSuffix() {
 
 }  // namespace
 
-nlohmann::json describeVolume(const fs::path& file) {
-  Volume volume = loadVolume(file);
-  nlohmann::json grids = nlohmann::json::array();
-  nlohmann::json emissionGrids = nlohmann::json::array();  // what `emission.grid` may name
-  for (const GridInfo& g : volume.grids) {
-    grids.push_back({{"name", g.name}, {"type", g.type}, {"class", g.gridClass}, {"active_voxels", g.activeVoxels}});
-    if ((g.type == "float" || g.type == "double") && g.gridClass != "level set") emissionGrids.push_back(g.name);
-  }
-  nlohmann::json bounds = nullptr;
-  if (!volume.empty()) {
-    auto [lo, hi] = volume.worldBounds();
-    bounds = {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
-  }
-  return {{"grid", volume.gridName},
-          {"grids", grids},
-          {"emission_grids", emissionGrids},
-          {"world_bounds", bounds},
-          {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},
-          {"active_voxels", volume.activeVoxels},
-          {"warnings", volume.warnings}};
-}
-
-bool VolumeStore::isValidId(const std::string& id) {
-  if (id.size() != 64) return false;
-  for (char c : id)
-    if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
-  return true;
-}
-
-VolumeStore::VolumeStore(fs::path dataDir) : dir_(std::move(dataDir)) {
+VolumeStore::VolumeStore(fs::path dataDir, fs::path inspector, InspectLimits limits)
+    : dir_(std::move(dataDir)), inspector_(std::move(inspector)), limits_(limits) {
   for (const char* sub : {"volumes", "tmp", "corrupt"}) fs::create_directories(dir_ / sub);
-  // Interrupted writes. Other servers may share this folder and be writing now, so only what
-  // is older than any upload takes is removed.
-  const auto staleBefore = fs::file_time_type::clock::now() - kStaleTemporary;
+  // Interrupted uploads: their writer's lock is gone. Other servers may share this folder and
+  // be writing now; their files stay locked.
   for (const auto& entry : fs::directory_iterator(dir_ / "tmp")) {
     std::error_code ignored;
-    if (entry.last_write_time(ignored) < staleBefore) fs::remove_all(entry.path(), ignored);
+    if (abandoned(entry.path())) fs::remove_all(entry.path(), ignored);
   }
   for (const auto& entry : fs::directory_iterator(dir_ / "volumes")) {
     const fs::path file = entry.path();
@@ -104,14 +110,14 @@ VolumeStore::VolumeStore(fs::path dataDir) : dir_(std::move(dataDir)) {
     const std::string id = file.stem().string();
     std::string why;
     StoredVolume volume{id, 0, nullptr};
-    std::string bytes = readFile(file);
-    if (!isValidId(id) || sha256Hex(bytes) != id) {
+    if (!isVolumeId(id) || sha256FileHex(file) != id) {
       why = "its content does not match its name";
     } else {
       try {
         fs::path sidecar = fs::path(file).replace_extension(".json");
-        volume.description = fs::exists(sidecar) ? nlohmann::json::parse(readFile(sidecar)) : describeVolume(file);
-        volume.bytes = bytes.size();
+        volume.description = fs::exists(sidecar) ? nlohmann::json::parse(readFile(sidecar))
+                                                 : inspectVolume(inspector_, file, limits_);
+        volume.bytes = fs::file_size(file);
       } catch (const std::exception& e) {
         why = e.what();
       }
@@ -126,28 +132,48 @@ VolumeStore::VolumeStore(fs::path dataDir) : dir_(std::move(dataDir)) {
   }
 }
 
-std::pair<StoredVolume, bool> VolumeStore::put(const std::string& body) {
-  const std::string id = sha256Hex(body);
-  if (auto existing = find(id)) return {*existing, false};
+std::pair<StoredVolume, bool> VolumeStore::put(const std::string& bytes) {
+  return put([&](const ChunkSink& sink) { return sink(bytes.data(), bytes.size()); }, bytes.size());
+}
+
+std::pair<StoredVolume, bool> VolumeStore::put(const ChunkSource& source, std::uint64_t maxBytes) {
   // Two servers sharing the folder may store the same bytes at once: each writes its own
   // temporary files, and the renames put identical content in place, whichever comes last.
-  const fs::path tmp = dir_ / "tmp" / (id + "." + uniqueSuffix() + ".vdb");
-  StoredVolume volume{id, body.size(), nullptr};
+  TemporaryFile tmp(dir_ / "tmp" / ("upload." + uniqueSuffix() + ".vdb"));
+  Sha256 hash;
+  std::uint64_t size = 0;
+  bool tooLarge = false;
+  const bool received = source([&](const char* data, std::size_t length) {
+    size += length;
+    if (size > maxBytes) return !(tooLarge = true);
+    hash.update(std::string_view(data, length));
+    tmp.write(data, length);
+    return true;
+  });
+  if (tooLarge)
+    throw Error(ErrorCode::VolumeTooLarge, "body", "uploads are at most " + std::to_string(maxBytes >> 20) + " MiB");
+  if (!received) throw Error(ErrorCode::InvalidVolume, "body", "the upload ended before its last byte");
+  if (size == 0) throw Error(ErrorCode::InvalidVolume, "body", "the body must hold the .vdb file's bytes");
+  const std::string id = hash.hex();
+  if (auto existing = find(id)) return {*existing, false};
+  tmp.sync();
+  StoredVolume volume{id, size, nullptr};
   try {
-    writeDurably(tmp, body);
-    volume.description = describeVolume(tmp);  // refuses what cannot be rendered
+    volume.description = inspectVolume(inspector_, tmp.path(), limits_);  // refuses what cannot be rendered
   } catch (const Error& e) {
-    fs::remove(tmp);
     // The loader names the temporary file; the client knows it as its upload.
     std::string message = e.what();
-    if (message.rfind(tmp.string() + ": ", 0) == 0) message = message.substr(tmp.string().size() + 2);
+    const std::string prefix = tmp.path().string() + ": ";
+    if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
     throw Error(e.code(), "body", message);
   }
-  const fs::path sidecarTmp = fs::path(tmp).replace_extension(".json");
-  writeDurably(sidecarTmp, volume.description.dump());
+  TemporaryFile sidecar(fs::path(tmp.path()).replace_extension(".json"));
+  const std::string description = volume.description.dump();
+  sidecar.write(description.data(), description.size());
+  sidecar.sync();
   // The sidecar first: a volume file in place always has its description.
-  fs::rename(sidecarTmp, dir_ / "volumes" / (id + ".json"));
-  fs::rename(tmp, path(id));
+  sidecar.keepAs(dir_ / "volumes" / (id + ".json"));
+  tmp.keepAs(path(id));
   syncDirectory(dir_ / "volumes");
   std::lock_guard lock(mutex_);
   volumes_[id] = volume;
@@ -155,7 +181,7 @@ std::pair<StoredVolume, bool> VolumeStore::put(const std::string& body) {
 }
 
 std::optional<StoredVolume> VolumeStore::find(const std::string& id) const {
-  if (!isValidId(id)) return std::nullopt;
+  if (!isVolumeId(id)) return std::nullopt;
   std::lock_guard lock(mutex_);
   std::error_code error;
   const std::uint64_t bytes = fs::file_size(path(id), error);
@@ -184,7 +210,7 @@ std::vector<StoredVolume> VolumeStore::list() const {
 }
 
 bool VolumeStore::remove(const std::string& id) {
-  if (!isValidId(id)) return false;
+  if (!isVolumeId(id)) return false;
   std::lock_guard lock(mutex_);
   volumes_.erase(id);
   bool removed = fs::remove(path(id));

@@ -20,7 +20,7 @@ add_test(NAME haze_render_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_haze_rend
 
 # The service, driven over HTTP.
 add_executable(test_server test_server.cpp)
-target_link_libraries(test_server PRIVATE haze_sha256 haze_options PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+target_link_libraries(test_server PRIVATE haze_common haze_options PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
                       GTest::gtest_main)
 target_compile_definitions(test_server PRIVATE HAZE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                            HAZE_SERVER_BINARY="$<TARGET_FILE:haze-server>")

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""docs/openapi.yaml parses as OpenAPI 3 and lists exactly the routes server/main.cpp registers."""
+"""docs/openapi.yaml parses as OpenAPI 3 and lists exactly the routes server/routes.cpp registers."""
 import re
 import sys
 from pathlib import Path
@@ -12,7 +12,7 @@ assert spec["openapi"].startswith("3."), spec["openapi"]
 documented = {(method.upper(), path) for path, item in spec["paths"].items()
               for method in item if method in ("get", "post", "delete", "put", "patch")}
 
-source = (root / "server/main.cpp").read_text()
+source = (root / "server/routes.cpp").read_text()
 registered = set()
 for method, pattern in re.findall(r'server\.(Get|Post|Delete|Put)\(R?"(?:\()?([^"]+?)(?:\))?"', source):
     path = pattern.replace("([^/]+)", "{id}")

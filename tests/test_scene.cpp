@@ -112,6 +112,14 @@ TEST(Scene, RefusalsNameTheField) {
   EXPECT_EQ(refusedField(R"({"volume": "a", "camera": {"position": [1, 1, 1], "look_at": [1, 1, 1]}})"), "camera.look_at");
   EXPECT_EQ(refusedField(R"({"volume": "a", "camera": {"up": [0, 0, 1]}})"), "camera.up");
   EXPECT_EQ(refusedField(R"({"volume": "a", "camera": {"position": [0, "1", 0]}})"), "camera.position[1]");
+  // A coordinate so large that the view direction overflows is refused as what it is.
+  try {
+    parseSceneText(R"({"volume": "a", "camera": {"position": [1e308, 0, 0], "look_at": [0, 0, 0]}})");
+    ADD_FAILURE() << "a camera at 1e308 was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.subject(), "camera.position[0]");
+    EXPECT_NE(std::string(e.what()).find("must be in"), std::string::npos) << e.what();
+  }
   EXPECT_EQ(refusedField(R"({"volume": "a", "lights": [{"type": "directional", "direction": [0, 0, 0]}]})"),
             "lights[0].direction");
   EXPECT_EQ(refusedField(R"({"volume": "a", "lights": [{"type": "point"}]})"), "lights[0].position");

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstring>
 #include <chrono>
 #include <fstream>
 #include <sstream>
@@ -33,46 +34,46 @@ const fs::path kData = HAZE_TEST_DATA_DIR;
 const std::string kTorus = readFile(kData / "Autodesk_arnold-usd_torus01.vdb");
 const std::string kTorusId = haze::sha256Hex(kTorus);
 
-int freePort() {
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address);
-  socklen_t length = sizeof address;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length);
-  ::close(fd);
-  return ntohs(address.sin_port);
-}
-
 fs::path makeTempDir() {
   std::string pattern = (fs::temp_directory_path() / "haze-server-test-XXXXXX").string();
   return mkdtemp(pattern.data());
 }
 
-// A haze-server child process; stopped (SIGTERM) when destroyed. Without a data dir it makes
-// a temporary one and removes it afterwards.
+// A haze-server child process on a port it picks itself (--port 0), read off the line it
+// prints at start; stopped (SIGTERM) when destroyed. Without a data dir it makes a temporary
+// one and removes it afterwards. Its stderr (the request log) is passed on to ours.
 class Server {
  public:
-  explicit Server(std::vector<std::string> extra = {}, fs::path dataDir = {})
-      : port_(freePort()), ownsDataDir_(dataDir.empty()) {
+  explicit Server(std::vector<std::string> extra = {}, fs::path dataDir = {}) : ownsDataDir_(dataDir.empty()) {
+    ::signal(SIGPIPE, SIG_IGN);  // a server that closes a refused upload's connection must not kill the test
     dataDir_ = ownsDataDir_ ? makeTempDir() : dataDir;
-    std::vector<std::string> args = {HAZE_SERVER_BINARY, "--port", std::to_string(port_), "--data-dir", dataDir_.string()};
+    std::vector<std::string> args = {HAZE_SERVER_BINARY, "--port", "0", "--data-dir", dataDir_.string()};
     args.insert(args.end(), extra.begin(), extra.end());
+    int err[2];
+    if (::pipe(err) != 0) throw std::runtime_error("pipe");
     pid_ = ::fork();
     if (pid_ == 0) {
+      ::dup2(err[1], STDERR_FILENO);
+      ::close(err[0]);
       std::vector<char*> argv;
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
       ::execv(argv[0], argv.data());
       ::_exit(127);
     }
-    auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (auto r = client().Get("/healthz"); r && r->status == 200) return;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    ::close(err[1]);
+    log_ = ::fdopen(err[0], "r");
+    const std::string marker = "listening on http://127.0.0.1:";
+    char line[4096];
+    while (port_ == 0 && std::fgets(line, sizeof line, log_)) {
+      std::fputs(line, stderr);
+      if (const char* at = std::strstr(line, marker.c_str())) port_ = std::atoi(at + marker.size());
     }
-    ADD_FAILURE() << "haze-server did not answer /healthz within 60 s";
+    forward_ = std::thread([this] {
+      char rest[4096];
+      while (std::fgets(rest, sizeof rest, log_)) std::fputs(rest, stderr);
+    });
+    if (port_ == 0) ADD_FAILURE() << "haze-server did not print its port";
   }
   ~Server() {
     stop(SIGTERM);
@@ -86,6 +87,8 @@ class Server {
     int status = 0;
     ::waitpid(pid_, &status, 0);
     pid_ = -1;
+    if (forward_.joinable()) forward_.join();  // the pipe ends with the process
+    std::fclose(log_);
     return status;
   }
 
@@ -95,13 +98,46 @@ class Server {
     if (!token.empty()) c.set_bearer_token_auth(token.c_str());
     return c;
   }
+  int port() const { return port_; }
   const fs::path& dataDir() const { return dataDir_; }
 
  private:
-  int port_;
+  int port_ = 0;
   pid_t pid_ = -1;
   bool ownsDataDir_;
   fs::path dataDir_;
+  FILE* log_ = nullptr;
+  std::thread forward_;
+};
+
+// A raw connection to the server, for what an HTTP client library would not send.
+class RawConnection {
+ public:
+  explicit RawConnection(int port) : fd_(::socket(AF_INET, SOCK_STREAM, 0)) {
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    address.sin_port = htons(std::uint16_t(port));
+    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0;
+    timeval timeout{10, 0};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  }
+  ~RawConnection() { ::close(fd_); }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+
+  bool send(const std::string& bytes) { return connected_ && ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) == ssize_t(bytes.size()); }
+  // Everything the server sends until it closes the connection or 10 s pass.
+  std::string receive() {
+    std::string out;
+    char buffer[4096];
+    for (ssize_t n; (n = ::recv(fd_, buffer, sizeof buffer, 0)) > 0;) out.append(buffer, std::size_t(n));
+    return out;
+  }
+
+ private:
+  int fd_;
+  bool connected_ = false;
 };
 
 httplib::Result upload(httplib::Client& c, const std::string& bytes) {
@@ -240,14 +276,28 @@ TEST(Server, ErrorsAreJsonWithTheStatusAndTheField) {
   expect(c.Get("/no/such/route"), 404, "not_found", nullptr);
   expect(upload(c, readFile(kData / "elliotchance_vsql_test.vdb")), 415, "not_openvdb", "body");
   expect(upload(c, readFile(kData / "ImageEngine_cortex_sphere.vdb")), 400, "invalid_volume", "body");
-  expect(upload(c, readFile(kData / "ImageEngine_cortex_smoke.vdb")), 413, "payload_too_large", nullptr);
+  {
+    // Over the 1 MiB cap: answered from the headers and the connection closed, so an HTTP
+    // library that writes the whole body first sees a reset; this client reads first.
+    const std::string smoke = readFile(kData / "ImageEngine_cortex_smoke.vdb");
+    RawConnection connection(server.port());
+    connection.send("POST /v1/volumes HTTP/1.1\r\nHost: x\r\nContent-Type: application/octet-stream\r\n"
+                    "Content-Length: " + std::to_string(smoke.size()) + "\r\n\r\n");
+    EXPECT_EQ(connection.receive().rfind("HTTP/1.1 413", 0), 0u);
+  }
   s = smallScene();
   s["grid"] = std::string(2000, 'x');
   expect(render(c, s), 413, "payload_too_large", nullptr);
   // A grid the file lacks names the scene's field, not the store's file.
   s = smallScene();
   s["grid"] = "smoke";
-  expect(render(c, s), 400, "invalid_scene", "grid");
+  {
+    auto r = render(c, s);
+    expect(r, 400, "invalid_scene", "grid");
+    const std::string message = json::parse(r->body)["error"]["message"];
+    EXPECT_EQ(message.find(server.dataDir().string()), std::string::npos) << "the server's path leaked: " << message;
+    EXPECT_NE(message.find("volume " + kTorusId), std::string::npos) << message;
+  }
   s = smallScene();
   s["emission"] = {{"grid", "heat"}};
   expect(render(c, s), 400, "invalid_scene", "emission.grid");
@@ -359,6 +409,107 @@ TEST(Server, SigtermLetsTheRenderInFlightFinish) {
   ASSERT_TRUE(seen) << "the render was never seen in flight (status " << status << ")";
   EXPECT_TRUE(WIFEXITED(exit) && WEXITSTATUS(exit) == 0) << "wait status " << exit;
   EXPECT_EQ(status, 200);
+}
+
+// Bodies over a route's cap are refused from their Content-Length, before a byte is read.
+TEST(Server, OversizedBodiesAreRefusedUnread) {
+  Server server({"--max-upload-mb", "1", "--max-json-kb", "1"});
+  auto refusedWithin = [&](const std::string& head, const std::string& what) {
+    RawConnection connection(server.port());
+    auto start = std::chrono::steady_clock::now();
+    ASSERT_TRUE(connection.send(head)) << what;
+    std::string response = connection.receive();  // the server closes after answering
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    EXPECT_EQ(response.rfind("HTTP/1.1 413", 0), 0u) << what << ": " << response.substr(0, 200);
+    EXPECT_NE(response.find("payload_too_large"), std::string::npos) << what;
+    EXPECT_LT(seconds, 1.0) << what;
+  };
+  refusedWithin("POST /v1/volumes HTTP/1.1\r\nHost: x\r\nContent-Type: application/octet-stream\r\n"
+                "Content-Length: 104857600\r\n\r\n",
+                "a 100 MB upload over a 1 MiB cap");
+  refusedWithin("POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                "Content-Length: 100000000000000\r\n\r\n",
+                "a render body of 1e14 bytes");
+  // A chunked render body carries no length: it is read up to the cap, then refused.
+  {
+    RawConnection connection(server.port());
+    std::string chunk(1000, ' ');
+    std::string request = "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                          "Transfer-Encoding: chunked\r\n\r\n";
+    for (int i = 0; i < 3; ++i) request += "3e8\r\n" + chunk + "\r\n";
+    ASSERT_TRUE(connection.send(request + "0\r\n\r\n"));
+    EXPECT_EQ(connection.receive().rfind("HTTP/1.1 413", 0), 0u);
+  }
+  // Too many header fields.
+  {
+    RawConnection connection(server.port());
+    std::string request = "GET /v1/volumes HTTP/1.1\r\nHost: x\r\n";
+    for (int i = 0; i < 100; ++i) request += "X-Filler-" + std::to_string(i) + ": 1\r\n";
+    ASSERT_TRUE(connection.send(request + "\r\n"));
+    EXPECT_EQ(connection.receive().rfind("HTTP/1.1 431", 0), 0u);
+  }
+  auto c = server.client();
+  auto health = c.Get("/healthz");
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+}
+
+// Clients that connect and go silent hold a connection each, not the server.
+TEST(Server, IdleConnectionsLeaveHealthzAnswering) {
+  Server server;
+  std::vector<std::unique_ptr<RawConnection>> idle;
+  for (int i = 0; i < 64; ++i) {
+    idle.push_back(std::make_unique<RawConnection>(server.port()));
+    ASSERT_TRUE(idle.back()->send("GET /hea")) << "connection " << i;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // all 64 accepted and waiting
+  auto c = server.client();
+  auto start = std::chrono::steady_clock::now();
+  auto health = c.Get("/healthz");
+  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(health);
+  EXPECT_EQ(health->status, 200);
+  EXPECT_LT(seconds, 1.0) << "/healthz beside 64 idle connections";
+}
+
+// Files that crash or balloon OpenVDB's reader are read in a child process: the upload gets a
+// 4xx naming the problem, within 10 s, and the server lives on.
+TEST(Server, HostileUploadsLeaveTheServerAlive) {
+  Server server;
+  auto c = server.client();
+  for (const char* name : {"torus01_crashes_reader.vdb", "torus01_balloons_reader.vdb"}) {
+    auto start = std::chrono::steady_clock::now();
+    auto r = upload(c, readFile(kData / "hostile" / name));
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ASSERT_TRUE(r) << name;
+    EXPECT_EQ(r->status / 100, 4) << name << ": " << r->body;
+    EXPECT_EQ(json::parse(r->body)["error"]["field"], "body") << name;
+    EXPECT_LT(seconds, 10.0) << name;
+    std::cerr << name << ": " << r->status << " in " << seconds << " s: " << r->body << "\n";
+    auto health = c.Get("/healthz");
+    ASSERT_TRUE(health) << "the server died on " << name;
+    EXPECT_EQ(health->status, 200);
+  }
+  EXPECT_EQ(upload(c, kTorus)->status, 201);  // and still stores good files
+  EXPECT_TRUE(fs::is_empty(server.dataDir() / "tmp"));
+}
+
+// An upload killed mid-write leaves a temporary file whose lock died with the server: the
+// next start removes it at once (another live server's locked files would stay).
+TEST(Server, RestartRemovesADeadUploadsTemporaryFile) {
+  fs::path data = makeTempDir();
+  {
+    Server first({}, data);
+    fs::path tmp = data / "tmp" / "upload.dead.vdb";
+    std::ofstream(tmp) << "half an upload";
+    first.stop(SIGKILL);
+  }
+  EXPECT_FALSE(fs::is_empty(data / "tmp"));
+  {
+    Server second({}, data);
+    EXPECT_TRUE(fs::is_empty(data / "tmp")) << "the dead upload's file was kept";
+  }
+  fs::remove_all(data);
 }
 
 }  // namespace

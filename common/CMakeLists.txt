@@ -1,0 +1,4 @@
+# What the server and the client share: volume ids and their hashing. No GL, no OpenVDB.
+add_library(haze_common STATIC sha256.cpp)
+target_include_directories(haze_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(haze_common PUBLIC OpenSSL::Crypto PRIVATE haze_options)
