@@ -1,5 +1,6 @@
 // Closed-form cases: a homogeneous box's alpha, single scattering in a homogeneous slab, and
 // a zero density scale. Both methods must match to the stated tolerances.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 
@@ -166,12 +167,14 @@ namespace {
 // it: SPEC §1's E = I / r^2 with no clamp of r. With sigma L << 1 both transmittances are ~1,
 // so the pixel is sigma_s I / (4 pi) * int dt / r^2 = sigma_s I / (4 pi d) (phi1 - phi0), phi
 // the angle seen from the light. A clamp of r at half a voxel would take most of it away.
+// Rays 10 voxels down to 0.01 voxel from the light, both methods at `final`, within 0.1%
+// (issue 11 asks 0.5%; measured 1e-5).
 TEST(Analytic, PointLightNextToTheViewRayIsIntegratedExactly) {
   const int n = 32;
   const double h = 1.0 / 32, sigma = 1e-3, albedo = 0.9;
   auto file = homogeneousCube(n, h);
   const glm::dvec3 light(0.5 - 0.5 * h, 0.5 - 0.5 * h, 0.5 - 0.5 * h);  // the cube's centre
-  for (double d : {0.3 * h, 0.01 * h}) {
+  for (double d : {10 * h, 1 * h, 0.3 * h, 0.01 * h}) {
     for (Method method : {Method::Afm, Method::Dual}) {
       Scene scene;
       scene.method = method;
@@ -187,17 +190,30 @@ TEST(Analytic, PointLightNextToTheViewRayIsIntegratedExactly) {
       camera.forward = {0, 0, -1};
       camera.fovYDeg = 1e-3;
       scene.camera = camera;
-      scene.quality = qualityPreset("preview");
+      scene.quality = qualityPreset("final");
+      scene.quality.mapSize = 128;  // the thin cube's map is trivial; a 512-texel cube map costs a minute
       scene.output.width = scene.output.height = 1;
       Image image = renderFile(file, scene);
-      // The ray crosses the medium (the voxel-centre box, ramps aside) from z = 1 - h to 0.
-      double zIn = 1 - 1.0 * h, zOut = 0;
-      double phi1 = std::atan((zIn - light.z) / d), phi0 = std::atan((zOut - light.z) / d);
-      double expected = albedo * sigma / (4 * kPi * d) * (phi1 - phi0);
+      // The ray crosses voxel centres z = 0 .. 1 - h, and past them the trilinear ramps to the
+      // empty voxels at -h and 1, where the density falls linearly to 0. The integral of
+      // rho(z) / r^2 along it, times both transmittances (first order: the light's path r and
+      // the view's from z = 1), by Simpson's rule on a grid 60 times finer than the nearest d.
+      auto rho = [&](double z) { return std::clamp(std::min(z + h, 1 - z) / h, 0.0, 1.0); };
+      const int panels = 200000;
+      const double zLo = -h, zHi = 1, dz = (zHi - zLo) / panels;
+      double integral = 0;
+      for (int k = 0; k <= panels; ++k) {
+        const double z = zLo + k * dz;
+        const double r2 = d * d + (z - light.z) * (z - light.z);
+        const double f = rho(z) / r2 * std::exp(-sigma * (std::sqrt(r2) + (zHi - z)));
+        integral += f * (k == 0 || k == panels ? 1 : k % 2 ? 4 : 2);
+      }
+      integral *= dz / 3;
+      double expected = albedo * sigma / (4 * kPi) * integral;
       double actual = image.at(0, 0, 0);
       std::cout << methodName(method) << ", d = " << d / h << " voxel: " << actual << " (expected " << expected
                 << ")\n";
-      EXPECT_NEAR(actual, expected, 0.01 * expected) << methodName(method) << ", d = " << d / h << " voxel";
+      EXPECT_NEAR(actual, expected, 1e-3 * expected) << methodName(method) << ", d = " << d / h << " voxel";
     }
   }
 }
