@@ -99,7 +99,7 @@ int main(int argc, char** argv) {
       {"dense smoke", "ImageEngine_cortex_smoke.vdb", 1.0},
       {"thin cloud", "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb", 20.0},
       {"sharp-edged torus", "Autodesk_arnold-usd_torus01.vdb", 0.2},
-      {"dense smoke, sigma 0.5", "ImageEngine_cortex_smoke.vdb", bench::kDenseSmokeDensityScale, true},
+      {"dense smoke (sigma 0.5)", "ImageEngine_cortex_smoke.vdb", bench::kDenseSmokeDensityScale, true},
   };
   try {
     EglContext context;
