@@ -15,6 +15,10 @@ RUN cmake --preset release \
  && if [ "$RUN_TESTS" = 1 ]; then cmake --build --preset release && ctest --test-dir build -E 'scale_out|k8s' --output-on-failure; fi
 
 FROM debian:bookworm-slim
+# No manuals, documentation or translations in the runtime (copyright files stay).
+RUN printf '%s\n' 'path-exclude /usr/share/doc/*' 'path-include /usr/share/doc/*/copyright' \
+      'path-exclude /usr/share/man/*' 'path-exclude /usr/share/info/*' 'path-exclude /usr/share/locale/*' \
+      > /etc/dpkg/dpkg.cfg.d/01-haze-slim
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libopenvdb10.0 libopenexr-3-1-30 libpng16-16 libcpp-httplib0.11 libssl3 \

@@ -35,8 +35,14 @@ fi
 
 # 2. Build.
 start=$(date +%s)
-"${podman_run[@]}" build "${limits[@]}" -f deploy/Dockerfile -t "$image" .
+# Docker format: podman's default OCI format has no HEALTHCHECK and drops it.
+"${podman_run[@]}" build --format docker "${limits[@]}" -f deploy/Dockerfile -t "$image" .
 echo "built $image in $(( $(date +%s) - start )) s; $(podman image inspect "$image" --format '{{.Size}}' | awk '{printf "%.0f MB", $1 / 1e6}')"
+healthcheck=$(podman image inspect "$image" --format '{{.Config.Healthcheck}}')
+case "$healthcheck" in *healthz*) echo "healthcheck: $healthcheck" ;; *) fail "the image lost its HEALTHCHECK: '$healthcheck'" ;; esac
+echo "where the size goes (installed packages, KB):"
+"${podman_run[@]}" run --rm --entrypoint sh "$image" -c \
+  "dpkg-query -Wf '\${Installed-Size}\t\${Package}\n' | sort -n | tail -12; du -sh /usr/local/bin"
 
 # 3. Run on a free loopback port with a named data volume.
 port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
@@ -53,6 +59,10 @@ h = json.load(open(sys.argv[1]))
 assert h["status"] == "ok" and h["egl_platform"] in ("surfaceless", "device") and h["gl"]["renderer"], h
 print("healthz:", h["egl_platform"], "platform,", h["gl"]["renderer"])
 PY
+# The image's own HEALTHCHECK, run the way the container engine runs it.
+for _ in $(seq 1 20); do "${podman_run[@]}" healthcheck run "$name" > /dev/null 2>&1 && break; sleep 0.5; done
+"${podman_run[@]}" healthcheck run "$name" > /dev/null || fail "the HEALTHCHECK does not pass"
+echo "healthcheck passes"
 user=$("${podman_run[@]}" exec "$name" id -un)
 [ "$user" = haze ] || fail "the server runs as $user, not haze"
 
