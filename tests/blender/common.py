@@ -1,7 +1,9 @@
-"""Shared by the Blender test scripts: installs the add-on zip and builds test scenes."""
+"""Shared by the Blender test scripts: installs the add-on zip, builds test scenes, renders them
+with Cycles and compares images."""
 import math
 import os
 import sys
+import tempfile
 
 import addon_utils
 import bpy
@@ -52,6 +54,11 @@ def volume(scene, vdb, grid, density=1.0, color=(1, 1, 1), anisotropy=0.0, locat
     return obj
 
 
+def principled(obj):
+    """The Principled Volume node of a volume made by volume()."""
+    return next(n for n in obj.active_material.node_tree.nodes if n.type == 'PRINCIPLED_VOLUME')
+
+
 def camera(scene, location, rotation=(0, 0, 0), lens=50.0, sensor_width=36.0, sensor_height=24.0, fit='AUTO'):
     data = bpy.data.cameras.new("camera")
     data.lens, data.sensor_width, data.sensor_height, data.sensor_fit = lens, sensor_width, sensor_height, fit
@@ -78,6 +85,58 @@ def light(scene, kind, location=(0, 0, 0), rotation=(0, 0, 0), energy=1.0, **set
 
 def resolution(scene, width, height):
     scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = width, height, 100
+
+
+def cycles(scene, samples, seed):
+    """Cycles on the CPU, single scattering (no volume bounces, transparent bounces left on), as
+    Haze renders: linear RGBA pixels, bottom row first."""
+    scene.render.engine = 'CYCLES'
+    c = scene.cycles
+    c.device = 'CPU'
+    c.samples = samples
+    c.seed = seed
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.max_bounces = 8
+    c.volume_bounces = 0
+    c.transparent_max_bounces = 8
+    c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = 0
+    c.volume_step_rate = 0.25
+    c.filter_width = 0.01  # Haze traces one ray through each pixel's centre: no pixel filter
+    scene.view_settings.view_transform = 'Standard'
+    for volume_data in bpy.data.volumes:
+        volume_data.render.precision = 'FULL'  # float voxels, as Haze reads them
+        volume_data.render.clipping = 0.0      # no density cut-off
+    scene.render.image_settings.file_format = 'OPEN_EXR'
+    scene.render.image_settings.color_depth = '32'
+    path = os.path.join(tempfile.mkdtemp(), f"cycles-{seed}.exr")
+    scene.render.filepath = path
+    bpy.ops.render.render(write_still=True)
+    loaded = bpy.data.images.load(path)
+    pixels = list(loaded.pixels)
+    bpy.data.images.remove(loaded)
+    return pixels
+
+
+def relative_rmse(a, b):
+    """Over the RGB channels of two RGBA pixel lists, relative to b."""
+    num = sum((a[i + c] - b[i + c]) ** 2 for i in range(0, len(a), 4) for c in range(3))
+    den = sum(b[i + c] ** 2 for i in range(0, len(b), 4) for c in range(3))
+    return math.sqrt(num / den)
+
+
+def channel_sum(pixels, channel):
+    return sum(pixels[i + channel] for i in range(0, len(pixels), 4))
+
+
+def save_png(pixels, width, height, path):
+    """For a person to look at."""
+    png = bpy.data.images.new(os.path.basename(path), width, height, float_buffer=True)
+    png.pixels = pixels
+    png.filepath_raw = path
+    png.file_format = 'PNG'
+    png.save()
+    bpy.data.images.remove(png)
 
 
 class Checks:

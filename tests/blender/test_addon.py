@@ -8,7 +8,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 
 import bpy
 
@@ -55,59 +54,19 @@ check.true("unreachable server reported", "unreachable" in outcome and "127.0.0.
 scene.haze.server_url = server
 
 
-def cycles(seed):
-    """Cycles on the CPU, single scattering: no volume bounces, transparent bounces left on."""
-    scene.render.engine = 'CYCLES'
-    c = scene.cycles
-    c.device = 'CPU'
-    c.samples = samples
-    c.seed = seed
-    c.use_adaptive_sampling = False
-    c.use_denoising = False
-    c.max_bounces = 8
-    c.volume_bounces = 0
-    c.transparent_max_bounces = 8
-    c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = 0
-    c.volume_step_rate = 0.25
-    c.filter_width = 0.01  # Haze traces one ray through each pixel's centre: no pixel filter
-    scene.view_settings.view_transform = 'Standard'
-    volume_data = bpy.data.volumes[0]
-    volume_data.render.precision = 'FULL'  # float voxels, as Haze reads them
-    volume_data.render.clipping = 0.0      # no density cut-off
-    scene.render.image_settings.file_format = 'OPEN_EXR'
-    scene.render.image_settings.color_depth = '32'
-    path = os.path.join(tempfile.mkdtemp(), f"cycles-{seed}.exr")
-    scene.render.filepath = path
-    bpy.ops.render.render(write_still=True)
-    loaded = bpy.data.images.load(path)
-    pixels = list(loaded.pixels)
-    bpy.data.images.remove(loaded)
-    return pixels
-
-
-def relative_rmse(a, b):
-    num = sum((a[i + c] - b[i + c]) ** 2 for i in range(0, len(a), 4) for c in range(3))
-    den = sum(b[i + c] ** 2 for i in range(0, len(b), 4) for c in range(3))
-    return math.sqrt(num / den)
-
-
 if haze is not None:
-    first, second = cycles(1), cycles(2)
+    first, second = common.cycles(scene, samples, 1), common.cycles(scene, samples, 2)
     mean = [(x + y) / 2 for x, y in zip(first, second)]
-    noise = relative_rmse(first, second)           # two independent Cycles images
-    error = relative_rmse(haze, mean)              # Haze against the two seeds' mean
+    noise = common.relative_rmse(first, second)  # two independent Cycles images
+    error = common.relative_rmse(haze, mean)     # Haze against the two seeds' mean
     # The mean of two seeds carries noise / 2 of relative RMSE (each image noise / sqrt(2)).
-    brightness = sum(haze[i] for i in range(0, len(haze), 4)) / max(1e-9, sum(mean[i] for i in range(0, len(mean), 4)))
+    brightness = common.channel_sum(haze, 0) / max(1e-9, common.channel_sum(mean, 0))
     print(f"cycles cross-check: {width}x{height}, {samples} samples: Cycles seed-to-seed relative RMSE {noise:.4f}, "
           f"Haze against the mean of the seeds {error:.4f} (expected noise floor {noise / 2:.4f}), "
           f"mean red Haze / Cycles {brightness:.4f}")
     if report:
-        for name, pixels in (("haze", haze), ("cycles", mean)):  # for a person to look at
-            png = bpy.data.images.new(name, width, height, float_buffer=True)
-            png.pixels = pixels
-            png.filepath_raw = os.path.splitext(report[0])[0] + f"-{name}.png"
-            png.file_format = 'PNG'
-            png.save()
+        for name, pixels in (("haze", haze), ("cycles", mean)):
+            common.save_png(pixels, width, height, os.path.splitext(report[0])[0] + f"-{name}.png")
         with open(report[0], "w") as f:
             json.dump({"width": width, "height": height, "samples": samples, "cycles_seed_rmse": noise,
                        "haze_vs_cycles_rmse": error, "brightness_ratio": brightness}, f)

@@ -20,6 +20,16 @@ Units (Blender's conventions, docs/DCC.md):
   cos(outer) over (1 - cos(outer)) * spot_blend, so cos(inner) = cos(outer) + (1 - cos(outer)) * blend.
 - Principled Volume (absorption colour black): extinction = Density, albedo = Color,
   anisotropy = Anisotropy.
+- Its emission, as Cycles computes it (svm_node_principled_volume), per unit length and
+  independent of the density: Emission Strength * Emission Color, plus Blackbody Tint *
+  sigma_SB / pi * 1e-6 * mix(1, T^4, Blackbody Intensity) * colour(T), T = Temperature *
+  max(Temperature Attribute, 0). Haze's one `emission` object takes the blackbody as mode
+  "blackbody" (intensity = Blackbody Intensity times a grey tint, temperature_scale =
+  Temperature, grid = the Temperature Attribute), else an Emission Strength driven by an
+  Attribute node (optionally times a constant, Math Multiply) as mode "color". A constant
+  Emission Strength glows uniformly over the volume's domain in Cycles, which a grid-driven
+  emission cannot express: it is reported, as is a coloured tint. Like the density, emission
+  is per object unit in render space 'OBJECT' and per world unit (divided by k) in 'WORLD'.
 """
 import math
 import os
@@ -56,16 +66,21 @@ class Frame:
 
     def __init__(self, obj, grid_name):
         obj.data.grids.load()
-        grids = {g.name: g for g in obj.data.grids}
-        if grid_name not in grids:
-            raise TranslationError(f"volume '{obj.name}' has no grid '{grid_name}' (it has {', '.join(grids) or 'none'})")
-        linear = grids[grid_name].matrix_object.to_3x3()
+        self.grids = {g.name: g for g in obj.data.grids}
+        self.linear = self.grid_linear(obj, grid_name)
         self.inverse = obj.matrix_world.inverted()
         self.inverse3 = self.inverse.to_3x3()
-        self.half_voxel = linear @ Vector((0.5, 0.5, 0.5))
+        self.half_voxel = self.linear @ Vector((0.5, 0.5, 0.5))
         self.length_scale = abs(self.inverse3.determinant()) ** (1.0 / 3.0)
         scales = obj.matrix_world.to_scale()
         self.uniform = max(scales) - min(scales) <= 1e-6 * max(abs(s) for s in scales)
+
+    def grid_linear(self, obj, grid_name, purpose=""):
+        """The grid's index-to-object linear part; a missing grid is an error naming the file's grids."""
+        if grid_name not in self.grids:
+            raise TranslationError(f"volume '{obj.name}' has no grid '{grid_name}'{purpose} "
+                                   f"(it has {', '.join(self.grids) or 'none'})")
+        return self.grids[grid_name].matrix_object.to_3x3()
 
     def point(self, x):
         return self.inverse @ Vector(x) - self.half_voxel
@@ -100,43 +115,154 @@ def _vec(v):
     return [float(c) for c in v]
 
 
-def medium(obj, notes):
-    """Density, albedo and anisotropy from a Principled Volume (or Volume Scatter) shader."""
-    out = {"density_scale": 1.0, "albedo": [1.0, 1.0, 1.0], "anisotropy": 0.0}
+def volume_shader(obj, notes):
+    """(material, shader): the shader on the active output's Volume socket, None (with a note)
+    when it is not a Principled Volume or Volume Scatter."""
     material = obj.active_material
     if material is None or not material.use_nodes:
         notes.append("no volume material: density 1, white albedo (Blender's default volume)")
-        return out, "density"
+        return material, None
     output = next((n for n in material.node_tree.nodes if n.type == 'OUTPUT_MATERIAL' and n.is_active_output), None)
     links = output.inputs['Volume'].links if output else []
     shader = links[0].from_node if links else None
     if shader is None or shader.type not in ('PRINCIPLED_VOLUME', 'VOLUME_SCATTER'):
         kind = shader.bl_label if shader else "nothing"
         notes.append(f"material '{material.name}': the volume output is {kind}, not a Principled Volume; defaults used")
+        return material, None
+    return material, shader
+
+
+def _value(material, shader, name, default, notes):
+    """An input's own value; a linked (textured) input is reported and its default value used."""
+    socket = shader.inputs.get(name)
+    if socket is None:
+        return default
+    if socket.is_linked:
+        notes.append(f"material '{material.name}': {name} is driven by nodes; its default value is used")
+    return socket.default_value
+
+
+def medium(material, shader, notes):
+    """Density, albedo and anisotropy from a Principled Volume (or Volume Scatter) shader."""
+    out = {"density_scale": 1.0, "albedo": [1.0, 1.0, 1.0], "anisotropy": 0.0}
+    if shader is None:
         return out, "density"
-
-    def value(name, default):
-        socket = shader.inputs.get(name)
-        if socket is None:
-            return default
-        if socket.is_linked:
-            notes.append(f"material '{material.name}': {name} is driven by nodes; its default value is used")
-        return socket.default_value
-
-    out["density_scale"] = float(value("Density", 1.0))
-    out["albedo"] = [min(max(float(c), 0.0), 1.0) for c in list(value("Color", (1, 1, 1, 1)))[:3]]
-    out["anisotropy"] = max(-0.999, min(0.999, float(value("Anisotropy", 0.0))))
+    out["density_scale"] = float(_value(material, shader, "Density", 1.0, notes))
+    out["albedo"] = [min(max(float(c), 0.0), 1.0) for c in list(_value(material, shader, "Color", (1, 1, 1, 1), notes))[:3]]
+    out["anisotropy"] = max(-0.999, min(0.999, float(_value(material, shader, "Anisotropy", 0.0, notes))))
     grid = "density"
     if shader.type == 'PRINCIPLED_VOLUME':
-        grid = shader.inputs.get("Density Attribute").default_value if "Density Attribute" in shader.inputs else "density"
-        if any(c > 0 for c in list(value("Absorption Color", (0, 0, 0, 1)))[:3]):
+        grid = shader.inputs["Density Attribute"].default_value
+        if any(c > 0 for c in list(_value(material, shader, "Absorption Color", (0, 0, 0, 1), notes))[:3]):
             notes.append("Absorption Color is not translated (Haze: extinction = density, albedo = Color)")
-        if value("Emission Strength", 0.0) > 0 or value("Blackbody Intensity", 0.0) > 0:
-            notes.append("emission and blackbody are not translated")
     return out, grid or "density"
 
 
-def lights(scene, frame, notes):
+def _source(socket):
+    """The node output that feeds an input socket, through reroutes; None when unlinked or muted."""
+    while socket.is_linked:
+        link = socket.links[0]
+        if link.is_muted or not link.is_valid or link.from_node.mute:
+            return None
+        if link.from_node.type != 'REROUTE':
+            return link.from_socket
+        socket = link.from_node.inputs[0]
+    return None
+
+
+def _grid_attribute(output):
+    """The grid an Attribute node's output reads (its Fac, Color or Vector: a scalar grid gives
+    its value through each), else None."""
+    node = output.node if output is not None else None
+    if node is None or node.type != 'ATTRIBUTE' or node.attribute_type != 'GEOMETRY':
+        return None
+    return node.attribute_name if output.name in ('Fac', 'Color', 'Vector') and node.attribute_name else None
+
+
+def _attribute_times_constant(socket):
+    """(grid, factor) when the socket is fed by an Attribute node, or by a Math Multiply (not
+    clamped) of one with a constant; else None."""
+    output = _source(socket)
+    grid = _grid_attribute(output)
+    if grid:
+        return grid, 1.0
+    node = output.node if output is not None else None
+    if node is None or node.type != 'MATH' or node.operation != 'MULTIPLY' or node.use_clamp:
+        return None
+    a, b = node.inputs[0], node.inputs[1]
+    for attribute, constant in ((a, b), (b, a)):
+        grid = _grid_attribute(_source(attribute))
+        if grid and not constant.is_linked:
+            return grid, float(constant.default_value)
+    return None
+
+
+def _blackbody(material, shader, notes):
+    """Cycles: Blackbody Tint * sigma_SB / pi * 1e-6 * mix(1, T^4, b) * colour(T), T = Temperature
+    * max(attribute, 0). Haze's blackbody is b * sigma_SB / pi * 1e-6 * T^4 * colour(T): the same
+    to within (1 - b) * 1.8e-14 (docs/DCC.md). A grey tint is a factor, folded into intensity."""
+    label = f"material '{material.name}'"
+    b = float(_value(material, shader, "Blackbody Intensity", 0.0, notes))
+    if b <= 0:
+        return None
+    attribute = shader.inputs["Temperature Attribute"].default_value
+    if not attribute:
+        notes.append(f"{label}: a blackbody with no Temperature Attribute glows uniformly over the volume's domain "
+                     "in Cycles; Haze emits from a grid only, so it is not translated")
+        return None
+    temperature = float(_value(material, shader, "Temperature", 1000.0, notes))
+    tint = [float(c) for c in list(_value(material, shader, "Blackbody Tint", (1, 1, 1, 1), notes))[:3]]
+    intensity = b
+    if max(tint) - min(tint) <= 1e-6 * max(1.0, max(tint)):
+        intensity *= tint[0]
+    else:
+        notes.append(f"{label}: Blackbody Tint ({', '.join(f'{c:.3g}' for c in tint)}) is not translated "
+                     "(Haze's blackbody has no tint; the preview is untinted)")
+    if intensity <= 0 or temperature <= 0:
+        return None  # Cycles emits nothing either (T = 0 or a black tint)
+    return {"grid": attribute, "mode": "blackbody", "intensity": intensity, "temperature_scale": temperature}
+
+
+def _strength_emission(material, shader, notes):
+    """Cycles: Emission Strength * Emission Color, uniform unless the strength is an attribute."""
+    label = f"material '{material.name}'"
+    strength = shader.inputs["Emission Strength"]
+    color = [max(0.0, float(c)) for c in list(_value(material, shader, "Emission Color", (1, 1, 1, 1), notes))[:3]]
+    if not strength.is_linked:
+        if strength.default_value > 0 and any(c > 0 for c in color):
+            notes.append(f"{label}: a constant Emission Strength ({strength.default_value:g}) glows uniformly over "
+                         "the volume's domain in Cycles; Haze emits from a grid only, so it is not translated "
+                         "(drive Emission Strength by an Attribute node to preview it)")
+        return None
+    found = _attribute_times_constant(strength)
+    if found is None:
+        notes.append(f"{label}: Emission Strength is driven by nodes Haze does not translate (it translates an "
+                     "Attribute node, or one times a constant by a Math Multiply); emission is left out")
+        return None
+    grid, factor = found
+    if factor < 0:
+        notes.append(f"{label}: a negative Emission Strength factor ({factor:g}) is not translated")
+        return None
+    if factor == 0 or not any(c > 0 for c in color):
+        return None
+    return {"grid": grid, "mode": "color", "color": color, "intensity": factor}
+
+
+def emission(material, shader, notes):
+    """The Principled Volume's emission as Haze's `emission` object (SPEC section 1), or None.
+    Haze has one: with both a blackbody and an Emission Strength emission, the blackbody."""
+    if shader is None or shader.type != 'PRINCIPLED_VOLUME':
+        return None
+    blackbody = _blackbody(material, shader, notes)
+    colored = _strength_emission(material, shader, notes)
+    if blackbody and colored:
+        notes.append(f"material '{material.name}': Haze has one emission; the blackbody is translated, the "
+                     f"Emission Strength emission from '{colored['grid']}' is not")
+        return blackbody
+    return blackbody or colored
+
+
+def lights(scene, frame, notes, emits=False):
     out = []
     for obj in scene.objects:
         if obj.type != 'LIGHT' or obj.hide_render:
@@ -163,7 +289,7 @@ def lights(scene, frame, notes):
         if light.shadow_soft_size > 0:
             notes.append(f"light '{obj.name}': its radius (soft shadows) is not translated")
         out.append(entry)
-    if not out:
+    if not out and not emits:
         notes.append("no light Haze can use: the preview is lit by nothing")
     return out
 
@@ -209,21 +335,34 @@ def translate(scene, settings, active=None):
     notes = []
     obj = volume_object(scene, active)
     path = vdb_file(obj)
-    medium_fields, grid = medium(obj, notes)
+    material, shader = volume_shader(obj, notes)
+    medium_fields, grid = medium(material, shader, notes)
+    glow = emission(material, shader, notes)
     frame = Frame(obj, grid)
+    if glow is not None:
+        purpose = " for the Temperature Attribute" if glow["mode"] == "blackbody" else " for the Emission Strength attribute"
+        emission_linear = frame.grid_linear(obj, glow["grid"], purpose)
+        # Blender draws each grid shifted by its own half voxel; Haze shifts by the density's.
+        shift = (emission_linear - frame.linear) @ Vector((0.5, 0.5, 0.5))
+        if shift.length > 1e-6 * (frame.linear @ Vector((1, 1, 1))).length:
+            notes.append(f"grid '{glow['grid']}' has other voxels than '{grid}': it is previewed "
+                         f"{shift.length:.3g} VDB units off its place in Blender (the half-voxel shift is the density's)")
     if not frame.uniform:
-        notes.append(f"volume '{obj.name}' is scaled non-uniformly: light intensities and density use the mean scale")
+        notes.append(f"volume '{obj.name}' is scaled non-uniformly: light intensities, density and emission use the mean scale")
     if obj.data.render.space == 'WORLD':
-        # Density per world unit; Haze measures in the VDB's (object) units.
+        # Density and emission per world unit; Haze measures in the VDB's (object) units.
         medium_fields["density_scale"] /= frame.length_scale
+        if glow is not None:
+            glow["intensity"] /= frame.length_scale
     width, height = output_size(scene, settings)
     if world_is_lit(scene.world):
         notes.append("world lighting is not translated (Haze renders the lights only)")
     haze = {
         "grid": grid,
         "camera": camera(scene, frame, width, height, notes),
-        "lights": lights(scene, frame, notes),
+        "lights": lights(scene, frame, notes, emits=glow is not None),
         "medium": medium_fields,
+        **({"emission": glow} if glow is not None else {}),
         "quality": settings.preset,
         "output": {"width": width, "height": height, "format": "exr"},
     }
