@@ -3,8 +3,9 @@ add_library(haze_store STATIC store.cpp inspect.cpp)
 target_include_directories(haze_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(haze_store PUBLIC haze_renderer haze_common nlohmann_json::nlohmann_json PRIVATE haze_options)
 
+# The only program that parses untrusted .vdb files (server/inspect.h).
 add_executable(haze-inspect inspect_main.cpp)
-target_link_libraries(haze-inspect PRIVATE haze_store haze_options)
+target_link_libraries(haze-inspect PRIVATE haze_renderer haze_options)
 
 add_executable(haze-server main.cpp config.cpp routes.cpp render_service.cpp metrics.cpp)
 target_link_libraries(haze-server PRIVATE haze_store haze_options PkgConfig::HTTPLIB Threads::Threads)

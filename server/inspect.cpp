@@ -13,7 +13,6 @@
 #include <cstring>
 
 #include "error.h"
-#include "volume.h"
 
 namespace haze {
 namespace {
@@ -26,28 +25,6 @@ ErrorCode errorCodeFromName(const std::string& name) {
 }
 
 }  // namespace
-
-nlohmann::json describeVolume(const std::filesystem::path& file) {
-  Volume volume = loadVolume(file);
-  nlohmann::json grids = nlohmann::json::array();
-  nlohmann::json emissionGrids = nlohmann::json::array();  // what `emission.grid` may name
-  for (const GridInfo& g : volume.grids) {
-    grids.push_back({{"name", g.name}, {"type", g.type}, {"class", g.gridClass}, {"active_voxels", g.activeVoxels}});
-    if ((g.type == "float" || g.type == "double") && g.gridClass != "level set") emissionGrids.push_back(g.name);
-  }
-  nlohmann::json bounds = nullptr;
-  if (!volume.empty()) {
-    auto [lo, hi] = volume.worldBounds();
-    bounds = {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
-  }
-  return {{"grid", volume.gridName},
-          {"grids", grids},
-          {"emission_grids", emissionGrids},
-          {"world_bounds", bounds},
-          {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},
-          {"active_voxels", volume.activeVoxels},
-          {"warnings", volume.warnings}};
-}
 
 std::filesystem::path defaultInspector() {
   std::error_code error;

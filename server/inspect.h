@@ -26,10 +26,6 @@ struct InspectLimits {
 nlohmann::json inspectVolume(const std::filesystem::path& inspector, const std::filesystem::path& file,
                              const InspectLimits& limits);
 
-// What the API says about a volume file: its grids, the chosen grid's world bounds and voxels,
-// the grids that can serve as emission. Reads the whole file: run it in haze-inspect only.
-nlohmann::json describeVolume(const std::filesystem::path& file);
-
 // haze-inspect next to the running program (haze-server and haze-inspect install together).
 std::filesystem::path defaultInspector();
 

@@ -13,7 +13,6 @@
 #include "error.h"
 #include "sha256.h"
 #include "volume_id.h"
-#include "volume.h"
 
 namespace haze {
 namespace {

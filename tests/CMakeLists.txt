@@ -39,3 +39,7 @@ add_test(NAME python_client COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}
 add_test(NAME blender_addon COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_blender.sh $<TARGET_FILE:haze-server>
          ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
 set_tests_properties(blender_addon PROPERTIES TIMEOUT 900)
+
+# libFuzzer targets (fuzz/), built with clang by the script; seconds per target as the last argument.
+add_test(NAME fuzz COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} 10)
+set_tests_properties(fuzz PROPERTIES TIMEOUT 600)
