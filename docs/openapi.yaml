@@ -5,7 +5,7 @@ info:
   description: >
     Upload an OpenVDB volume once, then render it with any camera, lights and quality.
     Errors are JSON: {"error": {"code", "message", "field"}}. With HAZE_TOKEN set, every
-    route but /healthz needs "Authorization: Bearer <token>".
+    route but /healthz and the web page (/ and /web/) needs "Authorization: Bearer <token>".
 servers:
   - url: http://127.0.0.1:8080
 components:
@@ -73,6 +73,25 @@ components:
 security:
   - bearer: []
 paths:
+  /:
+    get:
+      summary: The web preview page (HTML; docs/API.md "Web page")
+      security: []
+      responses:
+        "200": {description: The page, content: {text/html: {schema: {type: string}}}}
+  /web/{name}:
+    parameters:
+      - {name: name, in: path, required: true, schema: {type: string}, example: app.js}
+    get:
+      summary: The page's scripts and style sheet (embedded in the server at build time)
+      security: []
+      responses:
+        "200":
+          description: The file
+          content:
+            text/javascript: {schema: {type: string}}
+            text/css: {schema: {type: string}}
+        "404": {$ref: "#/components/responses/Error"}
   /healthz:
     get:
       summary: Liveness and renderer identity

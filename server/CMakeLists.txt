@@ -7,6 +7,14 @@ target_link_libraries(haze_store PUBLIC haze_renderer haze_common nlohmann_json:
 add_executable(haze-inspect inspect_main.cpp)
 target_link_libraries(haze-inspect PRIVATE haze_renderer haze_options)
 
-add_executable(haze-server main.cpp config.cpp routes.cpp render_service.cpp metrics.cpp)
+# The web page, served at / and /web/ (docs/API.md "Web page").
+include(${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake)
+haze_embed_files(embedded_web
+  ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html
+  ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css
+  ${CMAKE_CURRENT_SOURCE_DIR}/web/api.js
+  ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js)
+
+add_executable(haze-server main.cpp config.cpp routes.cpp render_service.cpp metrics.cpp ${embedded_web})
 target_link_libraries(haze-server PRIVATE haze_store haze_options PkgConfig::HTTPLIB Threads::Threads)
 add_dependencies(haze-server haze-inspect)

@@ -8,6 +8,7 @@
 
 #include "error.h"
 #include "volume_id.h"
+#include "web_assets.h"
 
 namespace haze {
 namespace {
@@ -62,6 +63,7 @@ bool constantTimeEqual(const std::string& a, const std::string& b) {
 // The route pattern a request matched, for metrics and logs (ids left out).
 std::string routeOf(const httplib::Request& req) {
   const std::string& p = req.path;
+  if (p.rfind("/web/", 0) == 0) return "/web/{name}";
   if (p.rfind("/v1/volumes/", 0) == 0) return p.size() > 12 + 64 ? "/v1/volumes/{id}/render" : "/v1/volumes/{id}";
   return p;
 }
@@ -76,6 +78,32 @@ std::uint64_t contentLength(const httplib::Request& req) {
     n = n * 10 + std::uint64_t(c - '0');
   }
   return value.empty() ? UINT64_MAX : n;
+}
+
+// The web page and its assets: static, so they load without the token (the API calls they
+// make carry it).
+bool isStatic(const httplib::Request& req) {
+  return (req.method == "GET" || req.method == "HEAD") && (req.path == "/" || req.path.rfind("/web/", 0) == 0);
+}
+
+std::string mimeType(const std::string& name) {
+  if (name.ends_with(".html")) return "text/html; charset=utf-8";
+  if (name.ends_with(".js")) return "text/javascript; charset=utf-8";
+  if (name.ends_with(".css")) return "text/css; charset=utf-8";
+  if (name.ends_with(".png")) return "image/png";
+  if (name.ends_with(".svg")) return "image/svg+xml";
+  return "application/octet-stream";
+}
+
+// An embedded file of server/web/, or a 404.
+void sendWebFile(const std::string& name, httplib::Response& res) {
+  auto file = embeddedFile(name);
+  if (!file) return sendError(res, 404, "not_found", "no file web/" + name);
+  res.set_header("Cache-Control", "no-cache");
+  res.set_header("X-Content-Type-Options", "nosniff");
+  res.set_header("Content-Security-Policy",
+                 "default-src 'self'; img-src 'self' blob: data:; object-src 'none'; base-uri 'none'; frame-ancestors 'self'");
+  res.set_content(file->data(), file->size(), mimeType(name).c_str());
 }
 
 bool isUpload(const httplib::Request& req) { return req.method == "POST" && req.path == "/v1/volumes"; }
@@ -130,7 +158,7 @@ void addRoutes(httplib::Server& server, const ServerConfig& config, VolumeStore&
                               : "request bodies other than uploads are at most " + std::to_string(cap) + " bytes");
       return Handled::Handled;
     }
-    if (config.token.empty() || req.path == "/healthz") return Handled::Unhandled;
+    if (config.token.empty() || req.path == "/healthz" || isStatic(req)) return Handled::Unhandled;
     const std::string header = req.get_header_value("Authorization");
     const std::string prefix = "Bearer ";
     if (header.rfind(prefix, 0) == 0 && constantTimeEqual(header.substr(prefix.size()), config.token))
@@ -170,6 +198,15 @@ void addRoutes(httplib::Server& server, const ServerConfig& config, VolumeStore&
                  {"gl", {{"vendor", gpu.vendor}, {"renderer", gpu.renderer}, {"version", gpu.version}}},
                  {"egl_platform", gpu.platform}};
     res.set_content(body.dump(), "application/json");
+  });
+
+  // The web page: index.html at / (its URLs are relative, so it works under a proxy's path
+  // prefix), the rest under /web/.
+  server.Get("/", [](const httplib::Request&, httplib::Response& res) { sendWebFile("index.html", res); });
+  server.Get(R"(/web/([^/]+))", [](const httplib::Request& req, httplib::Response& res) {
+    const std::string name = req.matches[1];
+    if (name == "index.html") return sendError(res, 404, "not_found", "the page is at /");
+    sendWebFile(name, res);
   });
 
   // Uploads stream to the store's temporary file, hashed on the way; never held in memory.

@@ -43,3 +43,7 @@ set_tests_properties(blender_addon PROPERTIES TIMEOUT 900)
 # libFuzzer targets (fuzz/), built with clang by the script; seconds per target as the last argument.
 add_test(NAME fuzz COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} 10)
 set_tests_properties(fuzz PROPERTIES TIMEOUT 600)
+# The web page in headless Chromium (skipped without /usr/bin/chromium).
+add_test(NAME web_page COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_web.sh $<TARGET_FILE:haze-server>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+set_tests_properties(web_page PROPERTIES TIMEOUT 420 SKIP_RETURN_CODE 77)

@@ -9,13 +9,18 @@ import yaml
 root = Path(sys.argv[1])
 spec = yaml.safe_load((root / "docs/openapi.yaml").read_text())
 assert spec["openapi"].startswith("3."), spec["openapi"]
-documented = {(method.upper(), path) for path, item in spec["paths"].items()
+# Path parameters compare by position, not name: the server's patterns do not name them.
+def shape(path):
+    return re.sub(r"\{[^}]+\}", "{}", path)
+
+
+documented = {(method.upper(), shape(path)) for path, item in spec["paths"].items()
               for method in item if method in ("get", "post", "delete", "put", "patch")}
 
 source = (root / "server/routes.cpp").read_text()
 registered = set()
 for method, pattern in re.findall(r'server\.(Get|Post|Delete|Put)\(R?"(?:\()?([^"]+?)(?:\))?"', source):
-    path = pattern.replace("([^/]+)", "{id}")
+    path = pattern.replace("([^/]+)", "{}")
     registered.add((method.upper(), path))
 
 missing, extra = registered - documented, documented - registered
