@@ -137,6 +137,18 @@ async function main() {
   await page.selectOption('select[name=method]', 'afm');
   await waitFrame(n + 1);
 
+  // Emission from the volume's emission_grids.
+  check(await page.locator('#emission').isVisible(), 'emission controls are shown for a volume with emission grids');
+  n = await frames();
+  await page.check('input[name=emission_on]');
+  await waitFrame(n);
+  const emitted = JSON.parse(await page.locator('#scene-json').textContent()).emission;
+  check(emitted?.grid === 'voxel_fog_density' && emitted.mode === 'color', 'the render carries the emission', JSON.stringify(emitted));
+  await shot('emission');
+  n = await frames();
+  await page.uncheck('input[name=emission_on]');
+  await waitFrame(n);
+
   // An invalid field: the server's message next to the control its `field` names.
   await page.fill('input[name=width]', '9000');
   await page.press('input[name=width]', 'Tab');
