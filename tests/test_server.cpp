@@ -494,6 +494,51 @@ TEST(Server, HostileUploadsLeaveTheServerAlive) {
   EXPECT_TRUE(fs::is_empty(server.dataDir() / "tmp"));
 }
 
+// Uploads that trickle in a byte at a time hold a connection each, not the server; uploads
+// cut off by SIGKILL leave no volume and no temporary file behind after the restart.
+TEST(Server, SlowUploadsAndKillsDuringUploadsLoseNothing) {
+  fs::path data = makeTempDir();
+  const std::string smoke = readFile(kData / "ImageEngine_cortex_smoke.vdb");
+  const std::string head = "POST /v1/volumes HTTP/1.1\r\nHost: x\r\nContent-Type: application/octet-stream\r\n"
+                           "Content-Length: " + std::to_string(smoke.size()) + "\r\n\r\n";
+  for (int round = 0; round < 3; ++round) {
+    Server server({}, data);
+    std::vector<std::unique_ptr<RawConnection>> slow;
+    for (int i = 0; i < 16; ++i) {
+      slow.push_back(std::make_unique<RawConnection>(server.port()));
+      ASSERT_TRUE(slow.back()->send(head + smoke.substr(0, std::size_t(1000 * (i + 1)))));
+    }
+    std::atomic<bool> trickling{true};
+    std::thread trickle([&] {  // a byte every 50 ms on each slow upload
+      for (std::size_t at = 20000; trickling && at < 20040; ++at) {
+        for (auto& connection : slow) connection->send(smoke.substr(at, 1));
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+    });
+    auto c = server.client();
+    auto start = std::chrono::steady_clock::now();
+    auto health = c.Get("/healthz");
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ASSERT_TRUE(health);
+    EXPECT_EQ(health->status, 200);
+    EXPECT_LT(seconds, 1.0) << "/healthz beside 16 trickling uploads";
+    if (round == 0) {
+      EXPECT_EQ(upload(c, kTorus)->status, 201);  // a whole upload still goes through
+    }
+    trickling = false;
+    trickle.join();
+    server.stop(SIGKILL);  // mid-upload for all 16
+  }
+  Server last({}, data);
+  auto c = last.client();
+  auto list = json::parse(c.Get("/v1/volumes")->body)["volumes"];
+  ASSERT_EQ(list.size(), 1u) << "only the complete upload is stored";
+  EXPECT_EQ(list[0]["id"], kTorusId);
+  EXPECT_TRUE(fs::is_empty(data / "tmp")) << "the killed uploads' temporary files were kept";
+  last.stop(SIGTERM);
+  fs::remove_all(data);
+}
+
 // An upload killed mid-write leaves a temporary file whose lock died with the server: the
 // next start removes it at once (another live server's locked files would stay).
 TEST(Server, RestartRemovesADeadUploadsTemporaryFile) {
