@@ -12,7 +12,7 @@ fi
 prefix=$build_dir/web-test
 if [ ! -f "$prefix/node_modules/playwright-core/package.json" ]; then
   mkdir -p "$prefix"
-  (cd "$prefix" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 timeout 300 npm install --no-audit --no-fund --loglevel=error playwright-core@1.66.0)
+  (cd "$prefix" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 timeout 300 npm install --save-exact --no-audit --no-fund --loglevel=error playwright-core@1.66.0)
 fi
 mkdir -p "$build_dir/test-output"
 cp "$source_dir/tests/web/test_page.mjs" "$prefix/"
