@@ -125,16 +125,16 @@ Camera readCamera(const json& value) {
       if (r.has(key)) bad(r.field(key), "cannot be combined with camera.matrix");
     const json& m = r.get("matrix");
     if (!m.is_array() || m.size() != 16) bad("camera.matrix", "must be an array of 16 numbers (column-major)");
-    glm::dmat4 cameraToWorld;
+    glm::dmat4 worldFromCamera;
     for (int i = 0; i < 16; ++i)
-      cameraToWorld[i / 4][i % 4] = ObjectReader::checkNumber(m[i], "camera.matrix[" + std::to_string(i) + "]",
+      worldFromCamera[i / 4][i % 4] = ObjectReader::checkNumber(m[i], "camera.matrix[" + std::to_string(i) + "]",
                                                               -Limits::kMaxCoordinate, Limits::kMaxCoordinate, false, false);
-    glm::dvec3 back(cameraToWorld[2]), up(cameraToWorld[1]);
+    glm::dvec3 back(worldFromCamera[2]), up(worldFromCamera[1]);
     if (glm::length(back) < 1e-12 || glm::length(glm::cross(up, back)) < 1e-12 * glm::length(up) * glm::length(back))
       bad("camera.matrix", "its rotation part is singular");
     camera.forward = -glm::normalize(back);
     camera.up = glm::normalize(up - glm::dot(up, camera.forward) * camera.forward);
-    camera.position = glm::dvec3(cameraToWorld[3]);
+    camera.position = glm::dvec3(worldFromCamera[3]);
   } else {
     camera.position = r.vec3("position", {0, 0, 3});
     glm::dvec3 lookAt = r.vec3("look_at", {0, 0, 0});
