@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
+#include <memory>
 #include <string_view>
 #include <vector>
 
@@ -89,22 +90,20 @@ EglContext::EglContext() {
   if (display == EGL_NO_DISPLAY) fail("could not open an EGL display on the " + info_.platform + " platform");
   EGLint major = 0, minor = 0;
   if (!eglInitialize(display, &major, &minor)) fail("eglInitialize failed on the " + info_.platform + " platform");
-  display_ = display;
+  // What is set up so far is released if a later step throws; kept once all succeed.
+  auto terminate = [](void* d) { eglTerminate(static_cast<EGLDisplay>(d)); };
+  std::unique_ptr<void, decltype(terminate)> displayHeld(display, terminate);
 
-  if (!eglBindAPI(EGL_OPENGL_API)) {
-    eglTerminate(display);
-    fail("EGL cannot bind the desktop OpenGL API");
-  }
+  if (!eglBindAPI(EGL_OPENGL_API)) fail("EGL cannot bind the desktop OpenGL API");
   const EGLint configAttribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_NONE};
   EGLConfig config = nullptr;
   EGLint configCount = 0;
   if (!eglChooseConfig(display, configAttribs, &config, 1, &configCount) || configCount == 0) {
     const EGLint anyAttribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
-    if (!eglChooseConfig(display, anyAttribs, &config, 1, &configCount) || configCount == 0) {
-      eglTerminate(display);
+    if (!eglChooseConfig(display, anyAttribs, &config, 1, &configCount) || configCount == 0)
       fail("no EGL config supports desktop OpenGL");
-    }
   }
+  EGLContext context = EGL_NO_CONTEXT;
   for (int minorVersion : {5, 3}) {
     const EGLint contextAttribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, minorVersion,
                                      EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
@@ -112,18 +111,16 @@ EglContext::EglContext() {
                                      EGL_CONTEXT_OPENGL_DEBUG, EGL_TRUE,
 #endif
                                      EGL_NONE};
-    context_ = eglCreateContext(display, config, EGL_NO_CONTEXT, contextAttribs);
-    if (context_) break;
+    context = eglCreateContext(display, config, EGL_NO_CONTEXT, contextAttribs);
+    if (context) break;
   }
-  if (!context_) {
-    eglTerminate(display);
-    fail("cannot create an OpenGL 4.3+ core context on the " + info_.platform + " platform");
-  }
-  if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context_)) {
-    eglDestroyContext(display, context_);
-    eglTerminate(display);
+  if (!context) fail("cannot create an OpenGL 4.3+ core context on the " + info_.platform + " platform");
+  auto destroy = [display](void* c) { eglDestroyContext(display, static_cast<EGLContext>(c)); };
+  std::unique_ptr<void, decltype(destroy)> contextHeld(context, destroy);
+  if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context))
     fail("eglMakeCurrent without a surface failed (EGL_KHR_surfaceless_context missing?)");
-  }
+  context_ = contextHeld.release();
+  display_ = displayHeld.release();
   info_.vendor = reinterpret_cast<const char*>(glGetString(GL_VENDOR));
   info_.renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
   info_.version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
