@@ -90,6 +90,26 @@ class ClientTest(unittest.TestCase):
                 self.assertEqual(f.read(4), b"\x76\x2f\x31\x01")  # OpenEXR magic
             self.assertEqual(exr.afm_cache, "hit", "same light and volume: the map is reused")
 
+    def test_emission_passes_through_and_keeps_the_map(self):
+        """SPEC's emission object reaches the renderer unchanged; it is not part of the map key."""
+        fire = os.path.join(SOURCE, "tests", "data", "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb")
+        scene = {"medium": {"density_scale": 1.5},
+                 "lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 1}],
+                 "quality": "draft", "output": {"width": 48, "height": 48}}
+        smoke = self.haze.render(scene, fire)
+        scene["emission"] = {"grid": "heat", "mode": "blackbody", "intensity": 1, "temperature_scale": 2600}
+        glowing = self.haze.render(scene, fire)
+        self.assertEqual(glowing.afm_cache, "hit", "emission settings do not change the light map")
+        self.assertNotEqual(glowing.image, smoke.image, "the emission did not reach the image")
+        scene["emission"]["temperature_scale"] = 3000
+        hotter = self.haze.render(scene, fire)
+        self.assertEqual(hotter.afm_cache, "hit")
+        self.assertNotEqual(hotter.image, glowing.image)
+        scene["emission"]["grid"] = "temperature"
+        with self.assertRaises(HazeError) as missing:
+            self.haze.render(scene, fire)
+        self.assertEqual((missing.exception.status, missing.exception.field), (400, "emission.grid"))
+
     def test_errors_carry_the_servers_json(self):
         with self.assertRaises(HazeError) as bad:
             self.haze.render({"camera": {"position": [0, 0, 3], "look_at": [0, 0, 0], "fov_y_deg": 500}}, TORUS)
