@@ -41,7 +41,7 @@ echo "built $image in $(( $(date +%s) - start )) s; $(podman image inspect "$ima
 healthcheck=$(podman image inspect "$image" --format '{{.Config.Healthcheck}}')
 case "$healthcheck" in *healthz*) echo "healthcheck: $healthcheck" ;; *) fail "the image lost its HEALTHCHECK: '$healthcheck'" ;; esac
 echo "where the size goes (installed packages, KB):"
-"${podman_run[@]}" run --rm --entrypoint sh "$image" -c \
+"${podman_run[@]}" run --rm "${limits[@]}" --entrypoint sh "$image" -c \
   "dpkg-query -Wf '\${Installed-Size}\t\${Package}\n' | sort -n | tail -12; du -sh /usr/local/bin"
 
 # 3. Run on a free loopback port with a named data volume.
