@@ -38,6 +38,7 @@ add_subdirectory(common)
 add_subdirectory(renderer)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(tools)
 
 if(PROJECT_IS_TOP_LEVEL)
   enable_testing()

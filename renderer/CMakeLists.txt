@@ -7,12 +7,11 @@ haze_embed_shaders(embedded_shaders
   ${PROJECT_SOURCE_DIR}/shaders/camera.comp)
 
 add_library(haze_renderer STATIC
-  egl_context.cpp gl.cpp volume.cpp scene.cpp image.cpp renderer.cpp blackbody.cpp
+  egl_context.cpp gl.cpp volume.cpp scene.cpp image.cpp blackbody.cpp
+  renderer.cpp passes.cpp volume_upload.cpp light_map.cpp camera_pass.cpp
   ${embedded_shaders})
 target_include_directories(haze_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(haze_renderer
   PUBLIC glm::glm nlohmann_json::nlohmann_json OpenGL::OpenGL OpenGL::EGL
   PRIVATE haze_options OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG)
 
-add_executable(haze-render haze_render.cpp)
-target_link_libraries(haze-render PRIVATE haze_renderer haze_options)

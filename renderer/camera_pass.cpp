@@ -1,0 +1,197 @@
+// The camera pass (shaders/camera.comp): each pixel's view ray through solids and the medium,
+// lit through the light maps (afm) or by light marches (dual), in chunks and tiles.
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "error.h"
+#include "passes.h"
+
+namespace haze {
+namespace {
+
+using namespace pass;
+
+// The layers of same-sized, same-format 2D arrays, one after another in a new array (an
+// empty texture for one or none: the caller binds that one itself).
+Texture stackLayers(const std::vector<const Texture*>& parts) {
+  if (parts.size() < 2) return Texture{};
+  GLint width = 0, height = 0, format = 0, total = 0;
+  for (const Texture* part : parts) {
+    GLint depth = 0;
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_WIDTH, &width);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_HEIGHT, &height);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
+    total += depth;
+  }
+  GLint maxLayers = 0;
+  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
+  if (total > maxLayers)
+    throw Error(ErrorCode::GpuUnavailable, "lights", "the lights' maps need " + std::to_string(total) +
+                                                         " texture layers; this GL offers " + std::to_string(maxLayers));
+  Texture stacked = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(stacked.name(), 1, GLenum(format), width, height, total);
+  for (GLenum parameter : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) {
+    GLint value = 0;
+    glGetTextureParameteriv(parts[0]->name(), parameter, &value);
+    glTextureParameteri(stacked.name(), parameter, value);
+  }
+  GLint layer = 0;
+  for (const Texture* part : parts) {
+    GLint depth = 0;
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
+    glCopyImageSubData(part->name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0, 0, stacked.name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0,
+                       layer, width, height, depth);
+    layer += depth;
+  }
+  return stacked;
+}
+
+}  // namespace
+
+using namespace pass;
+
+Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::vector<const LightMap*>& maps,
+                       PassTimes& times) const {
+  const bool afm = scene.method == Method::Afm;
+  if (afm && maps.size() != scene.lights.size())
+    throw Error(ErrorCode::Internal, "", "render: one light map per light is required for afm");
+  for (const LightMap* map : maps)
+    if (afm && (map->coefficientCount != scene.quality.coefficients || map->kind != scene.quality.map))
+      throw Error(ErrorCode::Internal, "", "render: a light map was built with other parameters than the scene's");
+  Stopwatch cameraClock;
+  Camera camera = scene.camera.value_or(Camera{});
+  if (!scene.camera && !volume.empty) camera = frameCamera(volume.worldMin, volume.worldMax);
+
+  std::vector<LightGpu> lightData;
+  int firstFace = 0;
+  for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+    LightGpu g = lightBasics(scene.lights[i], volume);
+    if (afm) {
+      LightGpu fitted = maps[i]->projection;
+      fitted.radiance = g.radiance;
+      fitted.params.x = g.params.x;    // spot cone: applied here, not baked into the map
+      fitted.direction.w = g.direction.w;
+      g = fitted;
+      g.position.w = float(firstFace);  // where its faces start in the stacked layers
+      firstFace += int(g.params.y);
+    }
+    lightData.push_back(g);
+  }
+  Buffer lights;
+  bindLights(lightData, lights);
+  Buffer solids = solidsBuffer(scene, volume);
+
+  const int width = scene.output.width, height = scene.output.height;
+  Texture target = createTexture(GL_TEXTURE_2D);
+  glTextureStorage2D(target.name(), 1, GL_RGBA32F, width, height);
+  GLuint program = afm ? afmProgram(scene.quality.map, scene.quality.coefficients).name() : dualProgram_.name();
+  glUseProgram(program);
+  setVolumeUniforms(program, volume, scene);
+  // One array of every light's map layers (and one of shadow layers): a dynamically indexed
+  // array of samplers costs llvmpipe a third of the camera pass, even in programs that never
+  // read a map. With one light its own textures serve.
+  Texture attenuationLayers, shadowLayers;
+  if (afm && !maps.empty()) {
+    std::vector<const Texture*> attenuation, shadow;
+    for (const LightMap* map : maps) {
+      attenuation.push_back(&map->attenuation);
+      shadow.push_back(&map->shadow);
+    }
+    attenuationLayers = stackLayers(attenuation);
+    glBindTextureUnit(kLightMapUnit, maps.size() == 1 ? maps[0]->attenuation.name() : attenuationLayers.name());
+    if (!scene.solids.empty()) {
+      shadowLayers = stackLayers(shadow);
+      glBindTextureUnit(kShadowMapUnit, maps.size() == 1 ? maps[0]->shadow.name() : shadowLayers.name());
+    }
+  }
+  glm::dvec3 right = glm::cross(camera.forward, camera.up);
+  set(program, "cameraPosition", glm::vec3(camera.position - volume.originWorld));
+  set(program, "cameraForward", glm::vec3(camera.forward));
+  set(program, "cameraRight", glm::vec3(right));
+  set(program, "cameraUp", glm::vec3(camera.up));
+  set(program, "tanHalfFovY", float(std::tan(glm::radians(camera.fovYDeg) * 0.5)));
+  set(program, "imageSize", glm::ivec2(width, height));
+  set(program, "lightCount", int(scene.lights.size()));
+  set(program, "solidCount", int(scene.solids.size()));
+  set(program, "albedo", glm::vec3(scene.albedo));
+  set(program, "anisotropy", float(scene.anisotropy));
+  set(program, "background", glm::vec3(scene.background));
+  set(program, "transparent", scene.output.transparent ? 1 : 0);
+  set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
+  set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
+  set(program, "blockCount", volume.blocks);
+  set(program, "skipEmpty", tuning.skipEmpty ? 1 : 0);
+  set(program, "earlyStop", tuning.earlyStop ? 1 : 0);
+  // Emission: only where the scene asks for it and the volume carries the grid.
+  // The caller loads the volume with the scene's emission grid (loadVolume's emissionGrid).
+  assert(!scene.emission || volume.empty || volume.emission.name() != 0);
+  const bool emits = scene.emission && volume.emission.name() != 0;
+  set(program, "emissionMode", !emits ? 0 : scene.emission->mode == EmissionMode::Color ? 1 : 2);
+  set(program, "emissionScale", emits && scene.emission->mode == EmissionMode::Color
+                                    ? glm::vec3(scene.emission->color * scene.emission->intensity)
+                                    : glm::vec3(emits ? float(scene.emission->intensity) : 0.0f));
+  set(program, "temperatureScale", emits ? float(scene.emission->temperatureScale) : 0.0f);
+  glBindTextureUnit(kEmissionUnit, emits ? volume.emission.name() : volume.density.name());
+  glBindTextureUnit(kEmissionUnit + 1, blackbody_.name());
+  std::uint32_t zeroCounts[10] = {};  // camera.comp's Counts: five 64-bit counts as (low, high)
+  Buffer counts = createBuffer(sizeof zeroCounts, zeroCounts);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, counts.name());
+  glBindImageTexture(0, target.name(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+  std::vector<Texture> marchState;
+  for (GLuint unit = 1; unit <= 4; ++unit) {
+    marchState.push_back(createTexture(GL_TEXTURE_2D));
+    glTextureStorage2D(marchState.back().name(), 1, GL_RGBA32F, width, height);
+    glBindImageTexture(unit, marchState.back().name(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
+  }
+
+  // Chunks of the march per dispatch, so no invocation runs more than kLoopBudget loop
+  // iterations (llvmpipe stops a shader's loops after 65535 in all; see camera.comp).
+  constexpr long kLoopBudget = 32768;
+  const long lightLoops = long(scene.lights.size()), solidLoops = long(scene.solids.size());
+  // Loops per light lookup, counted as if none unrolled: the levels search runs over every
+  // layer and channel; the DCT's series, 6. Point lights add the 3-node quadrature.
+  const long layers = scene.quality.coefficients / 4;
+  const long lookupLoops = scene.quality.map == MapKind::Dct ? 6 : 2 + 5 * layers;
+  const long perStep = afm ? 1 + lightLoops * (lookupLoops + 4 + solidLoops)
+                           : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + solidLoops + 2);
+  const int chunkIterations = int(std::max(1L, kLoopBudget / perStep));
+  const int maxIterations = 2 * scene.quality.viewSteps + 16;  // each iteration advances >= half a step
+  const int chunks = (maxIterations + chunkIterations - 1) / chunkIterations;
+  set(program, "chunkIterations", chunkIterations);
+  // Tiles keep each dispatch short (GPU watchdogs) and let llvmpipe spread them over cores.
+  constexpr int kTile = 64;
+  for (int chunk = 0; chunk < chunks; ++chunk) {
+    set(program, "firstChunk", chunk == 0 ? 1 : 0);
+    set(program, "lastChunk", chunk == chunks - 1 ? 1 : 0);
+    for (int y = 0; y < height; y += kTile)
+      for (int x = 0; x < width; x += kTile) {
+        set(program, "tileOrigin", glm::ivec2(x, y));
+        glDispatchCompute(groups(std::min(kTile, width - x), 8), groups(std::min(kTile, height - y), 8), 1);
+      }
+    glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+  }
+  glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+  glFinish();
+  times.add("camera", cameraClock.ms());
+
+  Stopwatch readClock;
+  Image image;
+  image.width = width;
+  image.height = height;
+  image.rgba.resize(std::size_t(width) * height * 4);
+  glGetTextureImage(target.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(image.rgba.size() * sizeof(float)), image.rgba.data());
+  std::uint32_t c[10];
+  glGetNamedBufferSubData(counts.name(), 0, sizeof c, c);
+  auto count = [&c](int i) { return std::uint64_t(c[i]) | std::uint64_t(c[i + 1]) << 32; };
+  times.march = {std::uint64_t(width) * height, count(0), count(2), count(4), count(6), count(8)};
+  checkGl("camera pass");
+  times.add("readback", readClock.ms());
+  return image;
+}
+
+}  // namespace haze

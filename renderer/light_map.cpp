@@ -1,0 +1,274 @@
+// Light maps: per light, the attenuation map (levels, shaders/light_levels.comp, or the DCT,
+// shaders/light_map.comp) and, with solids, the shadow map (shaders/shadow_map.comp); their
+// cache key and their read-back analysis.
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstdio>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "error.h"
+#include "passes.h"
+
+namespace haze {
+namespace {
+
+using namespace pass;
+
+// Rows: an orthonormal frame whose third axis is `axis`.
+glm::dmat3 frameAlong(glm::dvec3 axis) {
+  glm::dvec3 helper = std::abs(axis.y) < 0.9 ? glm::dvec3(0, 1, 0) : glm::dvec3(1, 0, 0);
+  glm::dvec3 x = glm::normalize(glm::cross(helper, axis));
+  glm::dvec3 y = glm::cross(axis, x);
+  return glm::transpose(glm::dmat3(x, y, axis));  // lightFromLocal rotation
+}
+
+// Fits the light's map to the medium box and the finite solids.
+void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, const Scene& scene) {
+  std::vector<glm::dvec3> points = volume.cornersLocal;
+  if (light.type == LightType::Directional) {
+    for (const Solid& s : scene.solids) {
+      if (s.type == SolidType::Plane) continue;
+      glm::dvec3 lo = s.type == SolidType::Box ? s.a : s.a - s.radius;
+      glm::dvec3 hi = s.type == SolidType::Box ? s.b : s.a + s.radius;
+      for (int i = 0; i < 8; ++i)
+        points.push_back(glm::dvec3(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z) -
+                         volume.originWorld);
+    }
+  }
+  if (points.empty()) points.push_back(glm::dvec3(0));
+
+  glm::dvec3 lightPos = light.position - volume.originWorld;
+  if (light.type == LightType::Directional) {
+    glm::dmat3 rotation = frameAlong(light.direction);
+    glm::dvec3 lo(INFINITY), hi(-INFINITY);
+    for (const auto& p : points) {
+      glm::dvec3 q = rotation * p;
+      lo = glm::min(lo, q);
+      hi = glm::max(hi, q);
+    }
+    glm::dvec2 span = glm::max(glm::dvec2(hi - lo), glm::dvec2(1e-6 * volume.diagonalWorld));
+    glm::dvec2 margin = span * (2.0 / scene.quality.mapSize);  // keeps the box a texel inside the edge
+    g.lightFromLocal = glm::mat4(glm::dmat4(rotation));
+    g.ortho = glm::vec4(glm::vec2(glm::dvec2(lo) - margin), glm::vec2(span + 2.0 * margin));
+    g.map.x = float(lo.z - 1e-3 * (hi.z - lo.z) - 1e-6 * volume.diagonalWorld);
+    g.map.w = float((hi.z - g.map.x) * (1 + 1e-3) + 1e-6 * volume.diagonalWorld);
+    g.params.z = 0;
+  } else {
+    // One frustum aimed at the box when it fits comfortably, else a cube around the light.
+    glm::dvec3 axis = -lightPos;
+    bool cube = glm::length(axis) < 1e-9 * volume.diagonalWorld;
+    double tanHalf = 0;
+    glm::dmat3 rotation(1.0);
+    if (!cube) {
+      rotation = frameAlong(glm::normalize(axis));
+      for (const auto& p : volume.cornersLocal) {
+        glm::dvec3 q = rotation * (p - lightPos);
+        if (q.z <= 0.2 * glm::length(q)) { cube = true; break; }
+        tanHalf = std::max({tanHalf, std::abs(q.x / q.z), std::abs(q.y / q.z)});
+      }
+      cube = cube || tanHalf > 2.5;
+    }
+    if (cube) {
+      rotation = glm::dmat3(1.0);
+      tanHalf = 1.0;
+    } else {
+      tanHalf = tanHalf * (1.0 + 4.0 / scene.quality.mapSize) + 1e-9;
+    }
+    g.lightFromLocal = glm::mat4(glm::dmat4(rotation) * glm::translate(glm::dmat4(1.0), -lightPos));
+    double farthest = 0;
+    for (const auto& p : volume.cornersLocal) farthest = std::max(farthest, glm::length(p - lightPos));
+    g.map.w = float(farthest * (1 + 1e-3) + 1e-6 * volume.diagonalWorld);
+    g.params.y = cube ? 6.0f : 1.0f;
+    g.params.z = 1;
+    g.params.w = float(tanHalf);
+  }
+  g.localFromLight = glm::inverse(g.lightFromLocal);
+  g.map.y = float(scene.quality.mapSize);
+}
+
+}  // namespace
+
+using namespace pass;
+
+std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int index) {
+  const Light& l = scene.lights.at(index);
+  std::string key = volumeKey + "|grid=" + scene.grid;
+  char buffer[512];
+  auto v3 = [](const glm::dvec3& v) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%.17g,%.17g,%.17g", v.x, v.y, v.z);
+    return std::string(b);
+  };
+  // Spot angles, colour and intensity are applied in the camera pass: not part of the map.
+  std::snprintf(buffer, sizeof buffer, "|light=%d|sigma=%.17g|map=%s,%d,%d,%d", int(l.type), scene.densityScale,
+                mapKindName(scene.quality.map), scene.quality.mapSize, scene.quality.coefficients,
+                scene.quality.lightSteps);
+  key += buffer;
+  key += l.type == LightType::Directional ? "|dir=" + v3(l.direction) : "|pos=" + v3(l.position);
+  for (const Solid& s : scene.solids) {
+    std::snprintf(buffer, sizeof buffer, "|solid=%d,%.17g", int(s.type), s.radius);
+    key += buffer + v3(s.a) + ";" + v3(s.b);
+  }
+  return key;
+}
+
+MapReport analyseLightMap(const LightMap& map) {
+  const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
+  const bool levels = map.kind == MapKind::Levels;
+  const int perFace = (levels ? 0 : 2) + map.coefficientCount / 4;
+  const std::size_t layerFloats = std::size_t(size) * size * 4;
+  std::vector<float> data(layerFloats * faces * perFace);
+  glGetTextureImage(map.attenuation.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(data.size() * sizeof(float)), data.data());
+  checkGl("light map read-back");
+
+  constexpr int kPoints = 65;
+  constexpr double kSlack = 1e-3;  // range violations count from 1e-3 in transmittance
+  const bool transmittanceBasis = map.basis == MapBasis::Transmittance;
+  MapReport report;
+  double riseSum = 0;
+  std::vector<double> c(map.coefficientCount);
+  for (int face = 0; face < faces; ++face)
+    for (std::size_t texel = 0; texel < std::size_t(size) * size; ++texel) {
+      for (int k = 0; k < map.coefficientCount; ++k)
+        c[k] = data[std::size_t(face * perFace + (levels ? 0 : 2) + k / 4) * layerFloats + texel * 4 + k % 4];
+      const float* range = &data[std::size_t(face * perFace) * layerFloats + texel * 4];
+      // Levels: c = Kstart, Kend, G, knot depths (shaders/levels.glsl); DCT: the series.
+      if (levels ? !(c[2] > 0 && c[1] > c[0]) : !(range[1] > range[0])) continue;
+      // Levels: tau at level g is g / (1 - g) (shaders/levels.glsl).
+      auto tauOfLevel = [](double g) { return g / (1 - g); };
+      const double tauCut = range[2], lowestT = std::exp(-(levels ? tauOfLevel(c[2]) : tauCut));
+      const int knots = map.coefficientCount - 2;
+      double lowest = 1, rise = 0;
+      for (int p = 0; p < kPoints; ++p) {
+        double raw;
+        if (levels) {
+          // The knot interval holding x, then tau linear in it (the shader's cubic through the same
+          // knots is monotone as well: it can only lie between them).
+          double x = c[0] + (c[1] - c[0]) * p / (kPoints - 1), lo = c[0], hi = c[1];
+          int n = 0;
+          for (int j = 1; j < knots; ++j) {
+            if (c[j + 2] <= x) { lo = c[j + 2]; n = j; }
+            else hi = std::min(hi, c[j + 2]);
+          }
+          double f = hi > lo ? std::clamp((x - lo) / (hi - lo), 0.0, 1.0) : 1.0;
+          double tauLo = tauOfLevel(double(n) / knots * c[2]), tauHi = tauOfLevel(double(n + 1) / knots * c[2]);
+          raw = std::exp(-(tauLo + f * (tauHi - tauLo)));
+        } else {
+          // The series at x by the Chebyshev recurrence, as shaders/common.glsl evaluates it.
+          double c1 = std::cos(M_PI * double(p) / (kPoints - 1)), cPrev = c1, cCur = 1, v = -0.5 * c[0];
+          for (int k = 0; k < map.coefficientCount; ++k) {
+            v += c[k] * cCur;
+            double cNext = 2 * c1 * cCur - cPrev;
+            cPrev = cCur;
+            cCur = cNext;
+          }
+          raw = transmittanceBasis ? v : std::exp(-v);
+        }
+        if (raw > 1 + kSlack || raw < lowestT - kSlack) ++report.rangeViolations;
+        double t = std::clamp(raw, lowestT, 1.0);
+        rise = std::max(rise, t - lowest);
+        lowest = std::min(lowest, t);
+      }
+      ++report.rays;
+      report.samples += kPoints;
+      report.maxRise = std::max(report.maxRise, rise);
+      riseSum += rise;
+    }
+  report.meanRise = report.rays > 0 ? riseSum / double(report.rays) : 0.0;
+  return report;
+}
+
+// Levels (shaders/light_levels.comp): the march, then the fill of empty texels' knots.
+void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
+  const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
+  const int layers = faces * scene.quality.coefficients / 4;
+  map.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(map.attenuation.name(), 1, GL_RGBA16, size, size, layers);
+  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  GLuint program = lightProgram(MapKind::Levels, scene.quality.coefficients).name();
+  glUseProgram(program);
+  setVolumeUniforms(program, volume, scene);
+  set(program, "lightIndex", 0);
+  set(program, "lightSteps", scene.quality.lightSteps);
+  glBindImageTexture(0, map.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA16);
+  for (int fill = 0; fill < 2; ++fill) {
+    set(program, "fillPass", fill);
+    glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
+    glMemoryBarrier(fill == 0 ? GL_SHADER_IMAGE_ACCESS_BARRIER_BIT : GL_TEXTURE_FETCH_BARRIER_BIT);
+  }
+  map.bytes = std::uint64_t(size) * size * layers * 8;
+}
+
+// The seed's DCT (shaders/light_map.comp) with tuning.map's variant.
+void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
+  const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
+  const int layers = faces * (2 + scene.quality.coefficients / 4);
+  map.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(map.attenuation.name(), 1, GL_RGBA32F, size, size, layers);
+  GLuint program = lightProgram(MapKind::Dct, scene.quality.coefficients).name();
+  glUseProgram(program);
+  setVolumeUniforms(program, volume, scene);
+  set(program, "lightIndex", 0);
+  set(program, "lightSteps", scene.quality.lightSteps);
+  set(program, "transmittanceBasis", map.basis == MapBasis::Transmittance ? 1 : 0);
+  set(program, "cutAtTau", tuning.map.cut ? 1 : 0);
+  set(program, "warp", tuning.map.warp ? 1 : 0);
+  set(program, "windowMode", int(tuning.map.window));
+  set(program, "monotoneTolerance", float(tuning.map.riseTolerance));
+  glBindImageTexture(0, map.attenuation.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+  glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
+  glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+  map.bytes = std::uint64_t(size) * size * layers * 16;
+}
+
+LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, int index, PassTimes& times) const {
+  const Light& light = scene.lights.at(index);
+  LightMap map;
+  map.projection = lightBasics(light, volume);
+  fitProjection(map.projection, light, volume, scene);
+  map.projection.radiance = glm::vec4(0, 0, 0, map.projection.radiance.w);
+  map.kind = scene.quality.map;
+  map.coefficientCount = scene.quality.coefficients;
+  map.basis = tuning.map.basis;
+  map.projection.map.z = map.kind == MapKind::Dct && map.basis == MapBasis::Transmittance ? 1.0f : 0.0f;
+
+  const int size = scene.quality.mapSize;
+  const int faces = int(map.projection.params.y);
+  Buffer lights;
+  bindLights({map.projection}, lights);
+  Buffer solids = solidsBuffer(scene, volume);
+
+  Stopwatch lightClock;
+  if (map.kind == MapKind::Levels) buildLevels(volume, scene, map);
+  else buildDct(volume, scene, map);
+  glFinish();
+  times.add("light_map_" + std::to_string(index), lightClock.ms());
+
+  if (!scene.solids.empty()) {
+    Stopwatch shadowClock;
+    map.shadow = createTexture(GL_TEXTURE_2D_ARRAY);
+    glTextureStorage3D(map.shadow.name(), 1, GL_R32F, size, size, faces);
+    glTextureParameteri(map.shadow.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(map.shadow.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    GLuint program = shadowProgram_.name();
+    glUseProgram(program);
+    setVolumeUniforms(program, volume, scene);
+    set(program, "lightIndex", 0);
+    set(program, "solidCount", int(scene.solids.size()));
+    glBindImageTexture(0, map.shadow.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_R32F);
+    glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
+    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+    glFinish();
+    times.add("shadow_map_" + std::to_string(index), shadowClock.ms());
+    map.bytes += std::uint64_t(size) * size * faces * 4;
+  }
+  checkGl("light map pass");
+  return map;
+}
+
+}  // namespace haze

@@ -1,0 +1,50 @@
+// What the passes share; see passes.h.
+#include "passes.h"
+
+namespace haze::pass {
+
+// The volume uniforms every pass shares (common.glsl).
+void setVolumeUniforms(GLuint program, const GpuVolume& volume, const Scene& scene) {
+  set(program, "voxelFromLocal", glm::mat4(volume.voxelFromLocal));
+  set(program, "volumeDims", glm::vec3(volume.dims));
+  set(program, "densityScale", float(scene.densityScale));
+  set(program, "volumeEmpty", volume.empty ? 1 : 0);
+  set(program, "sceneEpsilon", float(1e-5 * volume.diagonalWorld));
+  glBindTextureUnit(0, volume.density.name());
+  glBindTextureUnit(1, volume.blockMax.name());
+}
+
+Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume) {
+  std::vector<SolidGpu> solids;
+  for (const Solid& s : scene.solids) {
+    glm::dvec3 a = s.a - volume.originWorld;
+    glm::dvec3 b = s.type == SolidType::Box ? s.b - volume.originWorld : s.b;
+    solids.push_back({glm::vec4(glm::vec3(a), float(int(s.type))), glm::vec4(glm::vec3(b), float(s.radius)),
+                      glm::vec4(glm::vec3(s.albedo), 0)});
+  }
+  solids.resize(Limits::kMaxSolids);  // the uniform block's fixed size
+  Buffer buffer = createBuffer(GLsizeiptr(solids.size() * sizeof(SolidGpu)), solids.data());
+  glBindBufferBase(GL_UNIFORM_BUFFER, 1, buffer.name());
+  return buffer;
+}
+
+// The light's own parameters in the local frame; the map projection is filled by fitProjection.
+LightGpu lightBasics(const Light& light, const GpuVolume& volume) {
+  LightGpu g{};
+  g.radiance = glm::vec4(glm::vec3(light.color * light.intensity), float(int(light.type)));
+  g.position = glm::vec4(glm::vec3(light.position - volume.originWorld), 0.0f);
+  g.direction = glm::vec4(glm::vec3(light.direction), float(std::cos(glm::radians(light.innerDeg))));
+  g.params = glm::vec4(float(std::cos(glm::radians(light.outerDeg))), 1, 0, 1);
+  return g;
+}
+
+// Lights and solids are uniform blocks, not storage buffers: every invocation reads the same
+// light, and llvmpipe reads uniform blocks as scalars instead of per-lane gathers.
+void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer) {
+  std::vector<LightGpu> data = lights;
+  data.resize(kMaxLights);  // the uniform block's fixed size
+  buffer = createBuffer(GLsizeiptr(data.size() * sizeof(LightGpu)), data.data());
+  glBindBufferBase(GL_UNIFORM_BUFFER, 0, buffer.name());
+}
+
+}  // namespace haze::pass
