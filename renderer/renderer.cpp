@@ -88,6 +88,11 @@ const Program& Renderer::afmProgram(MapKind kind, int coefficients) const {
   return it->second;
 }
 
+void Renderer::clearErrors() const {
+  while (glGetError() != GL_NO_ERROR) {
+  }
+}
+
 Image Renderer::renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times) const {
   std::vector<LightMap> maps;
   std::vector<const LightMap*> pointers;

@@ -145,6 +145,8 @@ class Renderer {
                PassTimes& times) const;
   // Builds whatever maps the method needs, then renders.
   Image renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times) const;
+  // After a call that threw: drops the GL errors it left, so the next call starts clean.
+  void clearErrors() const;
 
  private:
   // The light and afm camera programs are compiled per map kind and coefficient count (a

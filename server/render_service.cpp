@@ -70,8 +70,7 @@ void RenderService::run() {
       std::lock_guard lock(mutex_);
       stats_.inFlight = 0;
     }
-    while (renderer_ && glGetError() != GL_NO_ERROR) {
-    }  // a failed job leaves no GL error to the next
+    if (renderer_) renderer_->clearErrors();  // a failed job leaves no GL error to the next
   }
   maps_.clear();
   volumes_.clear();
