@@ -9,7 +9,9 @@ namespace haze {
 // Temperatures outside this range take the colour at its end, as Cycles does.
 inline constexpr double kBlackbodyMinKelvin = 800, kBlackbodyMaxKelvin = 12000;
 
-// Linear Rec.709 colour of a black body at `kelvin`, scaled to luminance 1, clamped at 0.
+// Linear Rec.709 colour of a black body at `kelvin` at luminance 1, as Cycles computes it
+// (measured: blackbody.cpp), negative channels kept as Cycles keeps them; the camera pass clamps
+// the final pixel at 0.
 glm::dvec3 blackbodyColor(double kelvin);
 
 // sigma_SB / pi times Cycles' 1e-6: the factor of T^4 in blackbodyEmission, and in the shader.

@@ -277,23 +277,39 @@ TEST(Analytic, HomogeneousEmissionSeenThroughTheMedium) {
 namespace haze::test {
 namespace {
 
-// The blackbody colour (Planck's law through the CIE 1931 fit, to Rec.709, luminance 1)
-// against the value Cycles' own fit returns at 12000 K and above, (0.826, 0.995, 1.566)
-// (intern/cycles/kernel/svm/math_util.h), and sanity where the curve is known.
+// The blackbody colour: the table measured from Blender 3.4's Cycles
+// (scripts/measure-cycles-blackbody) against Cycles' values measured at and between its
+// samples, negative channels included, and its own constant at 12000 K and above, (0.826,
+// 0.995, 1.566) (intern/cycles/kernel/svm/math_util.h); luminance 1; held constant outside
+// [800, 12000] K; sigma_SB T^4 / pi * 1e-6.
 TEST(Analytic, BlackbodyColourMatchesCycles) {
-  const glm::dvec3 hot = blackbodyColor(12000), cycles(0.8262954810464208, 0.9945080501520986, 1.566307710274283);
-  for (int c = 0; c < 3; ++c) EXPECT_NEAR(hot[c], cycles[c], 0.03 * cycles[c]) << c;
-  for (double kelvin : {1500.0, 3000.0, 6500.0, 12000.0}) {
-    glm::dvec3 rgb = blackbodyColor(kelvin);
-    if (glm::all(glm::greaterThan(rgb, glm::dvec3(0)))) {
-      EXPECT_NEAR(0.2126 * rgb.r + 0.7152 * rgb.g + 0.0722 * rgb.b, 1.0, 0.01) << kelvin;
-    }
+  struct Measured {
+    double kelvin;
+    glm::dvec3 rgb;
+  };
+  // Cycles' colour, measured as the script does; 1012.5, 1237.5, 4125 and 6375 K lie
+  // between samples.
+  for (const Measured& m : {Measured{800, {5.413858, -0.203366, -0.08225312}},
+                            Measured{1000, {4.601363, 0.03904194, -0.09002727}},
+                            Measured{1012.5, {4.556728, 0.05233439, -0.09019953}},
+                            Measured{1237.5, {3.86291, 0.2582552, -0.08618615}},
+                            Measured{1500, {3.264309, 0.4340467, -0.06423703}},
+                            Measured{2000, {2.520095, 0.6468511, 0.02041286}},
+                            Measured{3000, {1.770842, 0.8442854, 0.2722227}},
+                            Measured{4125, {1.382899, 0.9298437, 0.5642703}},
+                            Measured{6375, {1.052807, 0.9831167, 1.015754}},
+                            Measured{12000, {0.8262954810464208, 0.9945080501520986, 1.566307710274283}}}) {
+    glm::dvec3 rgb = blackbodyColor(m.kelvin);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(rgb[c], m.rgb[c], 2e-3 * std::max(std::abs(m.rgb[c]), 0.5)) << m.kelvin << " " << c;
   }
-  glm::dvec3 d65 = blackbodyColor(6500);  // near white
-  for (int c = 0; c < 3; ++c) EXPECT_NEAR(d65[c], 1.0, 0.12) << c;
-  glm::dvec3 candle = blackbodyColor(1500);  // red-orange: R > G > B
-  EXPECT_GT(candle.r, candle.g);
-  EXPECT_GT(candle.g, candle.b);
+  for (double kelvin = 800; kelvin <= 12000; kelvin += 37) {
+    glm::dvec3 rgb = blackbodyColor(kelvin);
+    EXPECT_NEAR(0.2126 * rgb.r + 0.7152 * rgb.g + 0.0722 * rgb.b, 1.0, 1e-3) << kelvin;
+  }
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_EQ(blackbodyColor(300)[c], blackbodyColor(800)[c]) << c;
+    EXPECT_EQ(blackbodyColor(20000)[c], blackbodyColor(12000)[c]) << c;
+  }
   // sigma_SB T^4 / pi * 1e-6: at 1000 K, 5.670373e-8 * 1e12 * 1e-6 / pi per unit of luminance.
   EXPECT_NEAR(blackbodyEmission(1000).g / blackbodyColor(1000).g, 5.670373e-2 / M_PI, 1e-9);
 }

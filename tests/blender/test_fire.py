@@ -53,19 +53,29 @@ def preview(name):
 
 def compare(name, haze):
     """Haze against the mean of two Cycles seeds: relative RMSE, and Haze / Cycles of each
-    channel's sum and of the luminance's."""
+    channel's sum and of the luminance's. Cycles keeps negative pixels (the blackbody's negative
+    blue, and green below 965 K); Haze's camera pass clamps its pixels at 0, so the
+    comparison is with Cycles' pixels clamped at 0 as well, and the unclamped ratios are printed
+    beside it."""
     first, second = common.cycles(scene, samples, 1), common.cycles(scene, samples, 2)
-    mean = [(x + y) / 2 for x, y in zip(first, second)]
-    sums = [[common.channel_sum(pixels, c) for c in range(3)] for pixels in (haze, mean)]
+    raw = [(x + y) / 2 for x, y in zip(first, second)]
+    mean = [max(v, 0.0) for v in raw]
+    sums = [[common.channel_sum(pixels, c) for c in range(3)] for pixels in (haze, mean, raw)]
     luminance = [sum(w * s for w, s in zip(REC709_LUMINANCE, channel)) for channel in sums]
+
+    def ratios(cycles_sums, cycles_luminance):
+        return [h / c if abs(c) > 1e-6 * cycles_luminance else float("nan") for h, c in zip(sums[0], cycles_sums)]
+
     out = {"cycles_seed_rmse": common.relative_rmse(first, second), "haze_vs_cycles_rmse": common.relative_rmse(haze, mean),
-           "luminance_ratio": luminance[0] / luminance[1],
-           "rgb_ratio": [h / c if abs(c) > 1e-6 * luminance[1] else float("nan") for h, c in zip(*sums)],
-           "cycles_rgb_sum": sums[1], "cycles_peak": max(max(mean[i:i + 3]) for i in range(0, len(mean), 4))}
+           "luminance_ratio": luminance[0] / luminance[1], "rgb_ratio": ratios(sums[1], luminance[1]),
+           "unclamped_luminance_ratio": luminance[0] / luminance[2], "unclamped_rgb_ratio": ratios(sums[2], luminance[2]),
+           "cycles_rgb_sum": sums[2], "cycles_peak": max(max(raw[i:i + 3]) for i in range(0, len(raw), 4))}
     print(f"fire cross-check, {name}: {width}x{height}, {samples} samples: Cycles seed-to-seed relative RMSE "
-          f"{out['cycles_seed_rmse']:.4f}, Haze against the mean of the seeds {out['haze_vs_cycles_rmse']:.4f}, "
+          f"{out['cycles_seed_rmse']:.4f}, Haze against the mean of the seeds clamped at 0 {out['haze_vs_cycles_rmse']:.4f}, "
           f"Haze / Cycles luminance {out['luminance_ratio']:.4f}, R {out['rgb_ratio'][0]:.4f} G {out['rgb_ratio'][1]:.4f} "
-          f"B {out['rgb_ratio'][2]:.4f} (Cycles' sum of B {sums[1][2]:.3f}), Cycles peak {out['cycles_peak']:.3f}")
+          f"B {out['rgb_ratio'][2]:.4f}; unclamped luminance {out['unclamped_luminance_ratio']:.4f}, "
+          f"R {out['unclamped_rgb_ratio'][0]:.4f} G {out['unclamped_rgb_ratio'][1]:.4f} (Cycles' sum of B {sums[2][2]:.3f}), "
+          f"Cycles peak {out['cycles_peak']:.3f}")
     if report:
         for label, pixels in (("haze", haze), ("cycles", mean)):
             common.save_png(pixels, width, height, os.path.splitext(report[0])[0] + f"-{name}-{label}.png")
@@ -81,18 +91,18 @@ shader.inputs["Temperature Attribute"].default_value = "heat"
 haze = preview("blackbody")
 if haze is not None:
     r = results["blackbody"] = compare("blackbody", haze)
-    # The luminance: the T^4 law, the units and the emission through the smoke. Haze's colour(T)
-    # and Cycles' both have luminance 1, so it agrees where the colours do not (measured 1.007,
-    # seed noise 0.11%; Haze clamps the colour's negative blue, Cycles does not); 2% leaves room
-    # for Haze's final-preset error (1%) and the noise.
-    check.true("blackbody: luminance as Cycles'", abs(r["luminance_ratio"] - 1) <= 0.02, f"ratio {r['luminance_ratio']:.4f}")
-    # The colour: below 2000 K Haze's colour(T) (renderer/blackbody.cpp) has 2-10% less red and
-    # more green than Cycles' fit (docs/DCC.md), so the channels differ by the measured R 0.958,
-    # G 1.135 and the image by 4.1%; the bounds hold these with a margin. A temperature_scale 5%
-    # off (T^4: 22% in brightness) or a wrong unit fails the luminance check above.
-    check.true("blackbody: red as Cycles' within 7%", abs(r["rgb_ratio"][0] - 1) <= 0.07, f"R {r['rgb_ratio'][0]:.4f}")
-    check.true("blackbody: green as Cycles' within 20%", abs(r["rgb_ratio"][1] - 1) <= 0.20, f"G {r['rgb_ratio'][1]:.4f}")
-    check.true("blackbody: image within 6% of Cycles'", r["haze_vs_cycles_rmse"] <= 0.06, f"{r['haze_vs_cycles_rmse']:.4f}")
+    # Haze's colour(T) is Cycles' measured colour (renderer/blackbody.cpp), so against Cycles'
+    # pixels clamped at 0 the fire agrees as the colour mode does: measured luminance 1.0001,
+    # R 1.0005, G 0.9990 and the image 0.13% (seed noise 0.11%). The luminance checks the T^4
+    # law, the units and the emission through the smoke: a temperature_scale 5% off (T^4: 22% in
+    # brightness) or a wrong unit fails it. 1% on the channels leaves room for the noise; the
+    # image has the smoke's bound (test_addon.py), about 1.5% here.
+    check.true("blackbody: luminance as Cycles' within 1%", abs(r["luminance_ratio"] - 1) <= 0.01, f"ratio {r['luminance_ratio']:.4f}")
+    check.true("blackbody: red as Cycles' within 1%", abs(r["rgb_ratio"][0] - 1) <= 0.01, f"R {r['rgb_ratio'][0]:.4f}")
+    check.true("blackbody: green as Cycles' within 1%", abs(r["rgb_ratio"][1] - 1) <= 0.01, f"G {r['rgb_ratio'][1]:.4f}")
+    bound = 1.5 * math.sqrt(0.01 ** 2 + (r["cycles_seed_rmse"] / 2) ** 2)
+    check.true("blackbody: image within Cycles' noise", r["haze_vs_cycles_rmse"] <= bound,
+               f"Haze vs Cycles {r['haze_vs_cycles_rmse']:.4f}, bound {bound:.4f}")
 
 # 2. Emission Strength from the heat attribute, Emission Color orange, no blackbody: Haze's colour
 # mode, no colour fit involved, so it must agree as the smoke does.
