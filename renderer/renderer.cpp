@@ -50,7 +50,7 @@ Renderer::Renderer() {
              "\n#define BLACKBODY_MIN " + std::to_string(kBlackbodyMinKelvin) +
              "\n#define BLACKBODY_MAX " + std::to_string(kBlackbodyMaxKelvin) +
              "\n#define BLACKBODY_SCALE " + glslFloat(kBlackbodyScale) + "\n";
-  std::vector<glm::vec4> colours(256);
+  std::vector<glm::vec4> colours(1024);  // 11 K apart: finer than the measured table (25 K below 2000 K)
   for (std::size_t i = 0; i < colours.size(); ++i)
     colours[i] = glm::vec4(glm::vec3(blackbodyColor(kBlackbodyMinKelvin + (kBlackbodyMaxKelvin - kBlackbodyMinKelvin) *
                                                                             double(i) / double(colours.size() - 1))),
