@@ -58,11 +58,11 @@ using namespace pass;
 Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::vector<const LightMap*>& maps,
                        PassTimes& times) const {
   const bool afm = scene.method == Method::Afm;
-  if (afm && maps.size() != scene.lights.size())
-    throw Error(ErrorCode::Internal, "", "render: one light map per light is required for afm");
-  for (const LightMap* map : maps)
-    if (afm && (map->coefficientCount != scene.quality.coefficients || map->kind != scene.quality.map))
-      throw Error(ErrorCode::Internal, "", "render: a light map was built with other parameters than the scene's");
+  // Caller mistakes: one map per light, built for this scene's map parameters.
+  assert(!afm || maps.size() == scene.lights.size());
+  assert(!afm || std::all_of(maps.begin(), maps.end(), [&](const LightMap* map) {
+           return map->coefficientCount == scene.quality.coefficients && map->kind == scene.quality.map;
+         }));
   Stopwatch cameraClock;
   Camera camera = scene.camera.value_or(Camera{});
   if (!scene.camera && !volume.empty) camera = frameCamera(volume.worldMin, volume.worldMax);
