@@ -32,7 +32,7 @@ find_package(OpenSSL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
-include(cmake/EmbedShaders.cmake)
+include(cmake/Embed.cmake)
 
 add_subdirectory(common)
 add_subdirectory(renderer)

@@ -1,4 +1,4 @@
-# Run by haze_embed_shaders: writes each input file as a raw string literal.
+# Run by haze_embed(... Shaders ...): writes each input file as a raw string literal.
 set(body "// Generated from shaders/*.glsl by cmake/EmbedShadersScript.cmake. Do not edit.\n#include <stdexcept>\n#include <string>\n#include <string_view>\nnamespace haze {\nstd::string_view shaderSource(std::string_view name) {\n")
 string(REPLACE "|" ";" inputs "${INPUTS}")
 foreach(input ${inputs})

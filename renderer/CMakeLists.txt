@@ -1,4 +1,4 @@
-haze_embed_shaders(embedded_shaders
+haze_embed(embedded_shaders Shaders
   ${PROJECT_SOURCE_DIR}/shaders/common.glsl
   ${PROJECT_SOURCE_DIR}/shaders/levels.glsl
   ${PROJECT_SOURCE_DIR}/shaders/light_levels.comp

@@ -8,8 +8,7 @@ add_executable(haze-inspect inspect_main.cpp)
 target_link_libraries(haze-inspect PRIVATE haze_renderer haze_options)
 
 # The web page, served at / and /web/ (docs/API.md "Web page").
-include(${PROJECT_SOURCE_DIR}/cmake/EmbedFiles.cmake)
-haze_embed_files(embedded_web
+haze_embed(embedded_web Files
   ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html
   ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css
   ${CMAKE_CURRENT_SOURCE_DIR}/web/api.js

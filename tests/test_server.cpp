@@ -140,6 +140,16 @@ class RawConnection {
   bool connected_ = false;
 };
 
+// Seconds /healthz takes to answer 200 on a fresh connection (a failure is a test failure).
+double healthzSeconds(const Server& server) {
+  auto c = server.client();
+  auto start = std::chrono::steady_clock::now();
+  auto health = c.Get("/healthz");
+  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_TRUE(health && health->status == 200) << "/healthz did not answer 200";
+  return seconds;
+}
+
 httplib::Result upload(httplib::Client& c, const std::string& bytes) {
   return c.Post("/v1/volumes", bytes, "application/octet-stream");
 }
@@ -463,13 +473,7 @@ TEST(Server, IdleConnectionsLeaveHealthzAnswering) {
     ASSERT_TRUE(idle.back()->send("GET /hea")) << "connection " << i;
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // all 64 accepted and waiting
-  auto c = server.client();
-  auto start = std::chrono::steady_clock::now();
-  auto health = c.Get("/healthz");
-  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  ASSERT_TRUE(health);
-  EXPECT_EQ(health->status, 200);
-  EXPECT_LT(seconds, 1.0) << "/healthz beside 64 idle connections";
+  EXPECT_LT(healthzSeconds(server), 1.0) << "/healthz beside 64 idle connections";
 }
 
 // Files that crash or balloon OpenVDB's reader are read in a child process: the upload gets a
@@ -515,13 +519,8 @@ TEST(Server, SlowUploadsAndKillsDuringUploadsLoseNothing) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
     });
+    EXPECT_LT(healthzSeconds(server), 1.0) << "/healthz beside 16 trickling uploads";
     auto c = server.client();
-    auto start = std::chrono::steady_clock::now();
-    auto health = c.Get("/healthz");
-    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    ASSERT_TRUE(health);
-    EXPECT_EQ(health->status, 200);
-    EXPECT_LT(seconds, 1.0) << "/healthz beside 16 trickling uploads";
     if (round == 0) {
       EXPECT_EQ(upload(c, kTorus)->status, 201);  // a whole upload still goes through
     }
