@@ -85,6 +85,14 @@ std::filesystem::path writeVdb(const std::string& fileName, const std::vector<Gr
   return path;
 }
 
+Scene draftScene(int width, int height) {
+  Scene scene;
+  scene.quality = qualityPreset("draft");
+  scene.output.width = width;
+  scene.output.height = height;
+  return scene;
+}
+
 Image renderFile(const std::filesystem::path& file, Scene scene, PassTimes* times) {
   Volume volume = loadVolume(file, scene.grid, kDefaultMaxVolumeBytes, scene.emission ? scene.emission->grid : "");
   GpuVolume gpu = renderer().upload(volume);

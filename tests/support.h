@@ -34,6 +34,8 @@ std::filesystem::path writeVdb(const std::string& fileName, const std::vector<Gr
 // Loads, uploads and renders a scene whose volume is `file`.
 Image renderFile(const std::filesystem::path& file, Scene scene, PassTimes* times = nullptr);
 
+// The suites' small scene: `draft` quality at width x height, everything else the defaults.
+Scene draftScene(int width, int height);
 
 // Writes NAME.png (and NAME-expected.png, NAME-diff.png) under outputDir() for a person to look at.
 void saveImages(const std::string& name, const Image& actual, const Image* expected = nullptr);

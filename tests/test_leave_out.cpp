@@ -24,13 +24,7 @@ bool ran(const PassTimes& times, const std::string& prefix) {
   return false;
 }
 
-Scene small() {
-  Scene scene;
-  scene.quality = qualityPreset("draft");
-  scene.output.width = 64;
-  scene.output.height = 36;
-  return scene;
-}
+Scene small() { return draftScene(64, 36); }
 
 // Two dense blobs in opposite corners of a 64^3 box: most of the box is empty.
 std::filesystem::path twoBlobs() {

@@ -19,13 +19,7 @@ std::filesystem::path cube(int n, double h, const std::string& name = "") {
   return writeVdb(name.empty() ? "cube" + std::to_string(n) + ".vdb" : name, {spec});
 }
 
-Scene smallScene() {
-  Scene scene;
-  scene.quality = qualityPreset("draft");
-  scene.output.width = 48;
-  scene.output.height = 27;
-  return scene;
-}
+Scene smallScene() { return draftScene(48, 27); }
 
 Light pointLight(glm::dvec3 position, double intensity = 1) {
   Light light;
