@@ -75,12 +75,19 @@ int main(int argc, char** argv) {
   }
   std::cerr << "haze-server: listening on http://" << config.host << ":" << port << ", data in "
             << config.dataDir << (config.token.empty() ? "" : ", token required") << "\n";
+  // httplib's stop() does nothing before listen_after_bind() runs, so a signal that arrives
+  // right after the "listening" line would be lost: stop until the listen loop has returned.
+  std::atomic<bool> listenReturned{false};
   std::thread watcher([&] {
     while (!stopRequested) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     service.stop();  // queued renders still finish; new ones get 503
-    server.stop();
+    while (!listenReturned) {
+      server.stop();
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
   });
   server.listen_after_bind();
+  listenReturned = true;
   stopRequested = true;
   watcher.join();
   std::cerr << "haze-server: stopped\n";
