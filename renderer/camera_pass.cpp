@@ -15,17 +15,23 @@ namespace {
 
 using namespace pass;
 
-// The layers of same-sized, same-format 2D arrays, one after another in a new array (an
-// empty texture for one or none: the caller binds that one itself).
-Texture stackLayers(const std::vector<const Texture*>& parts) {
-  if (parts.size() < 2) return Texture{};
+// Binds to `unit` one 2D array holding the layers of `parts` (same size and format), one part
+// after another: the part itself when there is only one, else a stacked copy, returned so that
+// it lives as long as the pass.
+Texture bindStacked(GLuint unit, const std::vector<const Texture*>& parts) {
+  if (parts.size() == 1) {
+    glBindTextureUnit(unit, parts[0]->name());
+    return Texture{};
+  }
   GLint width = 0, height = 0, format = 0, total = 0;
+  std::vector<GLint> depths;
   for (const Texture* part : parts) {
     GLint depth = 0;
     glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_WIDTH, &width);
     glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_HEIGHT, &height);
     glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
     glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
+    depths.push_back(depth);
     total += depth;
   }
   GLint maxLayers = 0;
@@ -40,14 +46,10 @@ Texture stackLayers(const std::vector<const Texture*>& parts) {
     glGetTextureParameteriv(parts[0]->name(), parameter, &value);
     glTextureParameteri(stacked.name(), parameter, value);
   }
-  GLint layer = 0;
-  for (const Texture* part : parts) {
-    GLint depth = 0;
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
-    glCopyImageSubData(part->name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0, 0, stacked.name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0,
-                       layer, width, height, depth);
-    layer += depth;
-  }
+  for (std::size_t i = 0, layer = 0; i < parts.size(); layer += std::size_t(depths[i]), ++i)
+    glCopyImageSubData(parts[i]->name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0, 0, stacked.name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0,
+                       GLint(layer), width, height, depths[i]);
+  glBindTextureUnit(unit, stacked.name());
   return stacked;
 }
 
@@ -102,12 +104,8 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
       attenuation.push_back(&map->attenuation);
       shadow.push_back(&map->shadow);
     }
-    attenuationLayers = stackLayers(attenuation);
-    glBindTextureUnit(kLightMapUnit, maps.size() == 1 ? maps[0]->attenuation.name() : attenuationLayers.name());
-    if (!scene.solids.empty()) {
-      shadowLayers = stackLayers(shadow);
-      glBindTextureUnit(kShadowMapUnit, maps.size() == 1 ? maps[0]->shadow.name() : shadowLayers.name());
-    }
+    attenuationLayers = bindStacked(kLightMapUnit, attenuation);
+    if (!scene.solids.empty()) shadowLayers = bindStacked(kShadowMapUnit, shadow);
   }
   glm::dvec3 right = glm::cross(camera.forward, camera.up);
   set(program, "cameraPosition", glm::vec3(camera.position - volume.originWorld));

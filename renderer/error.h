@@ -32,16 +32,18 @@ inline const char* errorCodeName(ErrorCode code) {
 // `subject` is the scene field (e.g. "camera.fov_y_deg") or the file the error is about.
 class Error : public std::runtime_error {
  public:
-  Error(ErrorCode code, std::string subject, const std::string& message)
+  Error(ErrorCode code, std::string subject, std::string message)
       : std::runtime_error(subject.empty() ? message : subject + ": " + message),
-        code_(code), subject_(std::move(subject)) {}
+        code_(code), subject_(std::move(subject)), message_(std::move(message)) {}
 
   ErrorCode code() const { return code_; }
   const std::string& subject() const { return subject_; }
+  const std::string& message() const { return message_; }  // what() without the "subject: " prefix
 
  private:
   ErrorCode code_;
   std::string subject_;
+  std::string message_;
 };
 
 }  // namespace haze

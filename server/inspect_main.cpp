@@ -53,10 +53,8 @@ int main(int argc, char** argv) {
     std::cout << json{{"description", describeVolume(argv[1])}}.dump() << "\n";
     return 0;
   } catch (const haze::Error& e) {
-    // The loader names the file first; the caller knows which file it asked about.
-    std::string message = e.what();
-    if (!e.subject().empty() && message.rfind(e.subject() + ": ", 0) == 0) message = message.substr(e.subject().size() + 2);
-    return fail(haze::errorCodeName(e.code()), message);
+    // Without the loader's subject (the file): the caller knows which file it asked about.
+    return fail(haze::errorCodeName(e.code()), e.message());
   } catch (const std::bad_alloc&) {
     return fail("volume_too_large", "reading the file needs more memory than a volume upload may use");
   } catch (const std::exception& e) {

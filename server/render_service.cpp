@@ -93,8 +93,7 @@ const GpuVolume& RenderService::residentVolume(const Scene& scene, PassTimes& ti
     volume = loadVolume(file, scene.grid, kDefaultMaxVolumeBytes, emissionGrid);
   } catch (const Error& e) {
     // The client knows the file as its volume id, not as the server's path.
-    std::string message = e.what();
-    if (!e.subject().empty() && message.rfind(e.subject() + ": ", 0) == 0) message = message.substr(e.subject().size() + 2);
+    std::string message = e.message();
     for (std::size_t at; (at = message.find(file)) != std::string::npos;) message.replace(at, file.size(), "volume " + scene.volume);
     throw Error(e.code(), e.subject() == file ? "volume" : e.subject(), message);
   }

@@ -39,10 +39,8 @@ void sendError(httplib::Response& res, int status, const std::string& code, cons
 }
 
 void sendError(httplib::Response& res, const Error& e) {
-  // The message without the "subject: " prefix; the subject travels as the field.
-  std::string message = e.what();
-  if (!e.subject().empty() && message.rfind(e.subject() + ": ", 0) == 0) message = message.substr(e.subject().size() + 2);
-  sendError(res, httpStatus(e.code()), errorCodeName(e.code()), message, e.subject());
+  // The subject travels as the field.
+  sendError(res, httpStatus(e.code()), errorCodeName(e.code()), e.message(), e.subject());
 }
 
 json volumeJson(const StoredVolume& v) {

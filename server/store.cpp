@@ -160,11 +160,7 @@ std::pair<StoredVolume, bool> VolumeStore::put(const ChunkSource& source, std::u
   try {
     volume.description = inspectVolume(inspector_, tmp.path(), limits_);  // refuses what cannot be rendered
   } catch (const Error& e) {
-    // The loader names the temporary file; the client knows it as its upload.
-    std::string message = e.what();
-    const std::string prefix = tmp.path().string() + ": ";
-    if (message.rfind(prefix, 0) == 0) message = message.substr(prefix.size());
-    throw Error(e.code(), "body", message);
+    throw Error(e.code(), "body", e.message());  // the client knows the file as its upload
   }
   TemporaryFile sidecar(fs::path(tmp.path()).replace_extension(".json"));
   const std::string description = volume.description.dump();

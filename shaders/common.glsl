@@ -165,8 +165,9 @@ void texelRay(LightData L, ivec3 texel, out vec3 o, out vec3 d) {
   }
 }
 
-// Where x falls in light L's map: xy = uv, z = the face's layer index among all lights' faces; s = depth along the texel's ray;
-// texelWorld = the texel's footprint at x. False when x lies outside the map.
+// Where x falls in light L's map: xy = uv, z = the face's layer among all lights' faces;
+// s = depth along the texel's ray; texelWorld = the texel's footprint at x. False when x lies
+// outside the map.
 bool mapCoord(LightData L, vec3 x, out vec3 uvFace, out float s, out float texelWorld) {
   vec3 p = (L.lightFromLocal * vec4(x, 1.0)).xyz;
   if (L.params.z == 0.0) {
