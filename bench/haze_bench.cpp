@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
       std::printf("| %s (map %d, %d values, %d light / %d view steps) | unlit march | %.1f | 1.00 | %.2f | |\n",
                   preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, floorMs, floorMs / dualMs);
       scene.method = Method::Afm;
-      for (MapKind kind : {MapKind::Levels, MapKind::Dct}) {
+      for (MapKind kind : {MapKind::Levels, MapKind::Slices, MapKind::Dct}) {
         scene.quality.map = kind;
         const char* name = mapKindName(kind);
         double mapMs = timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });

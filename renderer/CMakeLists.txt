@@ -1,7 +1,8 @@
 haze_embed(embedded_shaders Shaders
   ${PROJECT_SOURCE_DIR}/shaders/common.glsl
   ${PROJECT_SOURCE_DIR}/shaders/levels.glsl
-  ${PROJECT_SOURCE_DIR}/shaders/light_levels.comp
+  ${PROJECT_SOURCE_DIR}/shaders/slices.glsl
+  ${PROJECT_SOURCE_DIR}/shaders/light_march.comp
   ${PROJECT_SOURCE_DIR}/shaders/light_map.comp
   ${PROJECT_SOURCE_DIR}/shaders/shadow_map.comp
   ${PROJECT_SOURCE_DIR}/shaders/camera.comp)

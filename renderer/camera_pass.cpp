@@ -15,10 +15,10 @@ namespace {
 
 using namespace pass;
 
-// Binds to `unit` one 2D array holding the layers of `parts` (same size and format), one part
-// after another: the part itself when there is only one, else a stacked copy, returned so that
-// it lives as long as the pass.
-Texture bindStacked(GLuint unit, const std::vector<const Texture*>& parts) {
+// Binds to `unit` one 2D array (or 3D texture, as `target` says) holding the layers of `parts`
+// (same size and format), one part after another: the part itself when there is only one, else
+// a stacked copy, returned so that it lives as long as the pass.
+Texture bindStacked(GLuint unit, const std::vector<const Texture*>& parts, GLenum target = GL_TEXTURE_2D_ARRAY) {
   if (parts.size() == 1) {
     glBindTextureUnit(unit, parts[0]->name());
     return Texture{};
@@ -35,20 +35,21 @@ Texture bindStacked(GLuint unit, const std::vector<const Texture*>& parts) {
     total += depth;
   }
   GLint maxLayers = 0;
-  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
+  glGetIntegerv(target == GL_TEXTURE_3D ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
   if (total > maxLayers)
     throw Error(ErrorCode::GpuUnavailable, "lights", "the lights' maps need " + std::to_string(total) +
                                                          " texture layers; this GL offers " + std::to_string(maxLayers));
-  Texture stacked = createTexture(GL_TEXTURE_2D_ARRAY);
+  Texture stacked = createTexture(target);
   glTextureStorage3D(stacked.name(), 1, GLenum(format), width, height, total);
-  for (GLenum parameter : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T}) {
+  for (GLenum parameter :
+       {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) {
     GLint value = 0;
     glGetTextureParameteriv(parts[0]->name(), parameter, &value);
     glTextureParameteri(stacked.name(), parameter, value);
   }
   for (std::size_t i = 0, layer = 0; i < parts.size(); layer += std::size_t(depths[i]), ++i)
-    glCopyImageSubData(parts[i]->name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0, 0, stacked.name(), GL_TEXTURE_2D_ARRAY, 0, 0, 0,
-                       GLint(layer), width, height, depths[i]);
+    glCopyImageSubData(parts[i]->name(), target, 0, 0, 0, 0, stacked.name(), target, 0, 0, 0, GLint(layer), width,
+                       height, depths[i]);
   glBindTextureUnit(unit, stacked.name());
   return stacked;
 }
@@ -97,14 +98,17 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   // One array of every light's map layers (and one of shadow layers): a dynamically indexed
   // array of samplers costs llvmpipe a third of the camera pass, even in programs that never
   // read a map. With one light its own textures serve.
-  Texture attenuationLayers, shadowLayers;
+  Texture attenuationLayers, rangeLayers, shadowLayers;
   if (afm && !maps.empty()) {
-    std::vector<const Texture*> attenuation, shadow;
+    std::vector<const Texture*> attenuation, range, shadow;
     for (const LightMap* map : maps) {
       attenuation.push_back(&map->attenuation);
+      range.push_back(&map->knots);
       shadow.push_back(&map->shadow);
     }
-    attenuationLayers = bindStacked(kLightMapUnit, attenuation);
+    const bool slices = scene.quality.map == MapKind::Slices;
+    attenuationLayers = bindStacked(kLightMapUnit, attenuation, slices ? GL_TEXTURE_3D : GL_TEXTURE_2D_ARRAY);
+    if (slices) rangeLayers = bindStacked(kLightRangeUnit, range);
     if (!scene.solids.empty()) shadowLayers = bindStacked(kShadowMapUnit, shadow);
   }
   glm::dvec3 right = glm::cross(camera.forward, camera.up);
@@ -154,7 +158,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   // Loops per light lookup, counted as if none unrolled: the levels search runs over every
   // layer and channel; the DCT's series, 6. Point lights add the 3-node quadrature.
   const long layers = scene.quality.coefficients / 4;
-  const long lookupLoops = scene.quality.map == MapKind::Dct ? 6 : 2 + 5 * layers;
+  const long lookupLoops = scene.quality.map == MapKind::Dct ? 6 : scene.quality.map == MapKind::Slices ? kKnotLayers : 2 + 5 * layers;
   const long perStep = afm ? 1 + lightLoops * (lookupLoops + 4 + solidLoops)
                            : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + solidLoops + 2);
   const int chunkIterations = int(std::max(1L, kLoopBudget / perStep));

@@ -1,4 +1,4 @@
-// Light maps: per light, the attenuation map (levels, shaders/light_levels.comp, or the DCT,
+// Light maps: per light, the attenuation map (levels, shaders/light_march.comp, or the DCT,
 // shaders/light_map.comp) and, with solids, the shadow map (shaders/shadow_map.comp); their
 // cache key and their read-back analysis.
 #include <algorithm>
@@ -114,7 +114,51 @@ std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int in
   return key;
 }
 
+namespace {
+
+// analyseLightMap for a slices map: per lit texel (its last slice, G, above 0), its slices in
+// order (the camera pass blends them linearly, so between slices T lies between theirs); a
+// range violation is a slice outside [0, G] or a knot before the one ahead of it.
+MapReport analyseSlices(const LightMap& map) {
+  const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
+  const int slices = map.coefficientCount;
+  const std::size_t faceTexels = std::size_t(size) * size;
+  std::vector<float> g(faceTexels * faces * slices), knots(faceTexels * kKnotLayers * faces * 4);
+  glGetTextureImage(map.attenuation.name(), 0, GL_RED, GL_FLOAT, GLsizei(g.size() * sizeof(float)), g.data());
+  glGetTextureImage(map.knots.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(knots.size() * sizeof(float)), knots.data());
+  checkGl("light map read-back");
+  MapReport report;
+  double riseSum = 0;
+  for (int face = 0; face < faces; ++face)
+    for (std::size_t texel = 0; texel < faceTexels; ++texel) {
+      auto slice = [&](int k) { return double(g[std::size_t(face * slices + k) * faceTexels + texel]); };
+      const double last = slice(slices - 1);
+      if (!(last > 0)) continue;
+      for (int k = 1; k <= kWarpSegments; ++k) {
+        auto knot = [&](int i) { return knots[(std::size_t(kKnotLayers * face + i / 4) * faceTexels + texel) * 4 + i % 4]; };
+        if (knot(k) < knot(k - 1)) ++report.rangeViolations;
+      }
+      double lowest = 1, rise = 0;
+      for (int k = 0; k < slices; ++k) {
+        const double level = slice(k);
+        if (level < 0 || level > last) ++report.rangeViolations;
+        const double t = std::exp(-level / (1 - std::min(level, 0.999)));
+        rise = std::max(rise, t - lowest);
+        lowest = std::min(lowest, t);
+      }
+      ++report.rays;
+      report.samples += std::uint64_t(slices);
+      report.maxRise = std::max(report.maxRise, rise);
+      riseSum += rise;
+    }
+  report.meanRise = report.rays > 0 ? riseSum / double(report.rays) : 0.0;
+  return report;
+}
+
+}  // namespace
+
 MapReport analyseLightMap(const LightMap& map) {
+  if (map.kind == MapKind::Slices) return analyseSlices(map);
   const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
   const bool levels = map.kind == MapKind::Levels;
   const int perFace = (levels ? 0 : 2) + map.coefficientCount / 4;
@@ -180,7 +224,7 @@ MapReport analyseLightMap(const LightMap& map) {
   return report;
 }
 
-// Levels (shaders/light_levels.comp): the march, then the fill of empty texels' knots.
+// Levels (shaders/light_march.comp): the march, then the fill of empty texels' knots.
 void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
   const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
   const int layers = faces * scene.quality.coefficients / 4;
@@ -202,6 +246,37 @@ void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap
     glMemoryBarrier(fill == 0 ? GL_SHADER_IMAGE_ACCESS_BARRIER_BIT : GL_TEXTURE_FETCH_BARRIER_BIT);
   }
   map.bytes = std::uint64_t(size) * size * layers * 8;
+}
+
+// Slices (shaders/light_march.comp with SLICES): the same march, then the fill of empty
+// texels' ranges.
+void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
+  const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
+  const int slices = scene.quality.coefficients;
+  auto linear = [](const Texture& t) {
+    for (GLenum p : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER}) glTextureParameteri(t.name(), p, GL_LINEAR);
+    for (GLenum p : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+      glTextureParameteri(t.name(), p, GL_CLAMP_TO_EDGE);
+  };
+  map.attenuation = createTexture(GL_TEXTURE_3D);
+  glTextureStorage3D(map.attenuation.name(), 1, GL_R16, size, size, faces * slices);
+  linear(map.attenuation);
+  map.knots = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(map.knots.name(), 1, GL_RGBA32F, size, size, kKnotLayers * faces);
+  linear(map.knots);
+  GLuint program = lightProgram(MapKind::Slices, slices).name();
+  glUseProgram(program);
+  setVolumeUniforms(program, volume, scene);
+  set(program, "lightIndex", 0);
+  set(program, "lightSteps", scene.quality.lightSteps);
+  glBindImageTexture(0, map.knots.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA32F);
+  glBindImageTexture(1, map.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_R16);
+  for (int fill = 0; fill < 2; ++fill) {
+    set(program, "fillPass", fill);
+    glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
+    glMemoryBarrier(fill == 0 ? GL_SHADER_IMAGE_ACCESS_BARRIER_BIT : GL_TEXTURE_FETCH_BARRIER_BIT);
+  }
+  map.bytes = std::uint64_t(size) * size * faces * (2 * slices + 16 * kKnotLayers);
 }
 
 // The seed's DCT (shaders/light_map.comp) with tuning.map's variant.
@@ -245,6 +320,7 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
 
   Stopwatch lightClock;
   if (map.kind == MapKind::Levels) buildLevels(volume, scene, map);
+  else if (map.kind == MapKind::Slices) buildSlices(volume, scene, map);
   else buildDct(volume, scene, map);
   glFinish();
   times.add("light_map_" + std::to_string(index), lightClock.ms());

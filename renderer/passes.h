@@ -15,10 +15,15 @@ namespace haze::pass {
 constexpr int kMaxLights = Limits::kMaxLights;
 static_assert(kMaxLights == 8, "camera.comp keeps the march state of 8 lights in two RGBA images");
 constexpr int kBlock = 8;  // empty-space block edge, in voxels
-// Texture units: density, block maxima, light maps, shadow maps, emission, blackbody colours.
+constexpr int kWarpSegments = 7;  // slices map: shaders/slices.glsl
+constexpr int kKnotLayers = (kWarpSegments + 1) / 4;
+static_assert((kWarpSegments + 1) % 4 == 0, "the knots K_0 .. K_W fill whole RGBA layers");
+// Texture units: density, block maxima, light maps, shadow maps, emission, blackbody colours,
+// slice ranges.
 constexpr int kLightMapUnit = 2, kShadowMapUnit = 3;  // every light's maps, one array each
 constexpr int kEmissionUnit = 4;
-constexpr int kTextureUnits = kEmissionUnit + 2;
+constexpr int kLightRangeUnit = 6;
+constexpr int kTextureUnits = kLightRangeUnit + 1;
 
 struct SolidGpu {
   glm::vec4 a, b, albedo;

@@ -45,6 +45,8 @@ Renderer::Renderer() {
              "\n#define MAX_SOLIDS " + std::to_string(Limits::kMaxSolids) +
              "\n#define LIGHT_MAP_BINDING " + std::to_string(kLightMapUnit) +
              "\n#define SHADOW_MAP_BINDING " + std::to_string(kShadowMapUnit) +
+             "\n#define LIGHT_RANGE_BINDING " + std::to_string(kLightRangeUnit) +
+             "\n#define WARP_SEGMENTS " + std::to_string(kWarpSegments) +
              "\n#define EMISSION_BINDING " + std::to_string(kEmissionUnit) +
              "\n#define BLACKBODY_BINDING " + std::to_string(kEmissionUnit + 1) +
              "\n#define BLACKBODY_MIN " + std::to_string(kBlackbodyMinKelvin) +
@@ -66,17 +68,18 @@ Renderer::Renderer() {
 }
 
 namespace {
-// The defines that size a map's programs: CHANNELS for levels, COEFFICIENTS for the DCT.
+// The defines that size a map's programs: CHANNELS for levels, COEFFICIENTS for the DCT,
+// SLICES for slices.
 std::string mapDefines(MapKind kind, int coefficients) {
-  return std::string(kind == MapKind::Levels ? "#define CHANNELS " : "#define COEFFICIENTS ") +
-         std::to_string(coefficients) + "\n";
+  const char* name = kind == MapKind::Levels ? "CHANNELS" : kind == MapKind::Dct ? "COEFFICIENTS" : "SLICES";
+  return std::string("#define ") + name + " " + std::to_string(coefficients) + "\n";
 }
 }  // namespace
 
 const Program& Renderer::lightProgram(MapKind kind, int coefficients) const {
   auto [it, added] = lightPrograms_.try_emplace(ProgramKey{kind, coefficients});
   if (added)
-    it->second = buildComputeProgram(kind == MapKind::Levels ? "light_levels.comp" : "light_map.comp",
+    it->second = buildComputeProgram(kind == MapKind::Dct ? "light_map.comp" : "light_march.comp",
                                      defines_ + mapDefines(kind, coefficients));
   return it->second;
 }

@@ -108,8 +108,10 @@ struct GpuVolume {
 // volume, grid, light geometry, density scale, solids and map parameters only: lightMapKey.
 struct LightMap {
   // 2D array, per face: levels, coefficients/4 layers of RGBA16 (shaders/levels.glsl); dct,
-  // RGBA32F (Kstart, Kcut, tau, sigma at Kcut), warp knots, coefficients/4 layers.
+  // RGBA32F (Kstart, Kcut, tau, sigma at Kcut), warp knots, coefficients/4 layers. Slices: a 3D
+  // texture, R16, `coefficients` slices a face (shaders/slices.glsl).
   Texture attenuation;
+  Texture knots;         // slices only: 2D array, RGBA32F, the warp knots, (W + 1) / 4 layers a face
   Texture shadow;        // 2D array, R32F, one layer per face; empty without solids
   LightGpu projection;   // radiance left zero: it does not change the map
   MapKind kind = MapKind::Levels;
@@ -156,6 +158,7 @@ class Renderer {
   const Program& afmProgram(MapKind kind, int coefficients) const;
   void buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
   void buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
+  void buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
 
   std::string defines_;
   Texture blackbody_;  // 1D, RGBA32F: blackbodyColor over [kBlackbodyMinKelvin, kBlackbodyMaxKelvin]

@@ -210,7 +210,8 @@ Quality readQuality(const json& value) {
   if (q.coefficients % 4 != 0) bad("quality.coefficients", "must be a multiple of 4");
   q.lightSteps = r.integer("light_steps", q.lightSteps, 1, Limits::kMaxSteps);
   q.viewSteps = r.integer("view_steps", q.viewSteps, 1, Limits::kMaxSteps);
-  q.map = r.choice("map", "levels", {"levels", "dct"}) == "dct" ? MapKind::Dct : MapKind::Levels;
+  const std::string map = r.choice("map", mapKindName(q.map), {"levels", "dct", "slices"});
+  q.map = map == "dct" ? MapKind::Dct : map == "slices" ? MapKind::Slices : MapKind::Levels;
   r.finish();
   return q;
 }
@@ -255,7 +256,9 @@ Quality qualityPreset(const std::string& name, const std::string& field) {
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
 
-const char* mapKindName(MapKind kind) { return kind == MapKind::Dct ? "dct" : "levels"; }
+const char* mapKindName(MapKind kind) {
+  return kind == MapKind::Dct ? "dct" : kind == MapKind::Slices ? "slices" : "levels";
+}
 
 Scene parseScene(const json& value) {
   ObjectReader r(value, "");

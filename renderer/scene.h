@@ -15,7 +15,7 @@ struct Limits {
   static constexpr int kMaxImageSide = 8192;
   static constexpr long kMaxPixels = 4096L * 4096L;
   static constexpr int kMinMapSize = 16, kMaxMapSize = 2048;
-  static constexpr int kMinCoefficients = 4, kMaxCoefficients = 32;
+  static constexpr int kMinCoefficients = 4, kMaxCoefficients = 64;
   static constexpr int kMaxSteps = 4096;
   static constexpr int kMaxLights = 8;
   static constexpr int kMaxSolids = 32;
@@ -57,6 +57,7 @@ struct Solid {
 enum class MapKind {
   Levels,  // depths where transmittance crosses fixed fractions of its range (16-bit values)
   Dct,     // the seed's cosine series of optical depth (32-bit values)
+  Slices,  // the absorbed fraction at equal depth steps between Kstart and Kend (16-bit values)
 };
 
 // Values come from qualityPreset, the one table of presets.

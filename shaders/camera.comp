@@ -7,9 +7,12 @@
 //   int_0^dt sigma e^(-sigma s) e^(-(tau_a + k s)) ds = sigma dt e^(-tau_a) phi((sigma + k) dt),
 // with k = (tau_b - tau_a) / dt and phi(u) = (1 - e^(-u)) / u. It reduces to the usual
 // albedo (1 - e^(-sigma dt)) when tau_l is constant, and stays right in media so dense that
-// the light is extinguished within one step (the lit skin of the medium).
+// the light is extinguished within one step (the lit skin of the medium). With T = e^-tau,
+// e^-tau_a phi(u) = (T_a - e^(-sigma dt) T_b) / u: one exponential per light and step, the
+// light's T at the step's end, which the next step starts from.
 #include "common.glsl"
 #include "levels.glsl"
+#include "slices.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(rgba32f, binding = 0) uniform writeonly image2D outImage;
@@ -58,10 +61,24 @@ float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
 
 #ifdef METHOD_AFM
 // Every light's map layers, one light after another (LightData.position.w: its first face).
+#ifdef SLICES
+layout(binding = LIGHT_MAP_BINDING) uniform sampler3D lightMaps;
+layout(binding = LIGHT_RANGE_BINDING) uniform sampler2DArray lightRanges;
+#else
 layout(binding = LIGHT_MAP_BINDING) uniform sampler2DArray lightMaps;
+#endif
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps;
 
-#ifdef CHANNELS
+#if defined(SLICES)
+// Optical depth from x toward light i, read from its slices map (0 outside it).
+float lightOpticalDepth(int i, vec3 x) {
+  LightData L = lights[i];
+  vec3 uvFace;
+  float s, texelWorld;
+  if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
+  return min(slicesLookup(lightMaps, lightRanges, uvFace, s, L.map.w), TAU_MAX);
+}
+#elif defined(CHANNELS)
 // Optical depth from x toward light i, read from its levels map (0 outside it).
 float lightOpticalDepth(int i, vec3 x) {
   LightData L = lights[i];
@@ -181,9 +198,9 @@ vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
   return L.radiance.rgb * (dPhi / d) * angular / (s1 - s0);
 }
 
-// (1 - e^-u) / u, stable near 0.
-float phi(float u) {
-  return abs(u) < 1e-3 ? 1.0 - 0.5 * u + u * u / 6.0 : (1.0 - exp(-u)) / u;
+// e^-tau_a phi(u) from T_a = e^-tau_a and e^-u = viewStepT T_b / T_a, stable near u = 0.
+float attenuatedPhi(float u, float lightTStart, float lightTEnd, float viewStepT) {
+  return abs(u) < 1e-3 ? lightTStart * (1.0 - 0.5 * u + u * u / 6.0) : (lightTStart - viewStepT * lightTEnd) / u;
 }
 
 // Exit parameter of the empty-space block containing voxel position v (ray ov + t dv).
@@ -233,7 +250,7 @@ void main() {
   vec3 radiance = vec3(0.0);
   float viewT = 1.0, s = 0.0, sEnd;
   bool haveStart = false;  // tauStart holds each light's optical depth at s
-  float tauStart[MAX_LIGHTS];
+  float tauStart[MAX_LIGHTS], lightTStart[MAX_LIGHTS];  // each light's tau and T = e^-tau at s
   if (firstChunk == 1) {
     vec3 n, a;
     sEnd = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a)) - t0;
@@ -248,7 +265,10 @@ void main() {
     sEnd = range.y;
     haveStart = range.z == 1.0;
     vec4 depthsA = imageLoad(lightDepthsA, pixel), depthsB = imageLoad(lightDepthsB, pixel);
-    for (int i = 0; i < MAX_LIGHTS; ++i) tauStart[i] = i < 4 ? depthsA[i] : depthsB[i - 4];
+    for (int i = 0; i < MAX_LIGHTS; ++i) {
+      tauStart[i] = i < 4 ? depthsA[i] : depthsB[i - 4];
+      lightTStart[i] = exp(-tauStart[i]);
+    }
   }
 
   // Medium: march [0, sEnd], skipping empty blocks, stopping once the view is opaque. The last
@@ -280,17 +300,21 @@ void main() {
       continue;
     }
     if (!haveStart)
-      for (int i = 0; i < lightCount; ++i) tauStart[i] = lightOpticalDepth(i, entry + s * dir);
+      for (int i = 0; i < lightCount; ++i) {
+        tauStart[i] = lightOpticalDepth(i, entry + s * dir);
+        lightTStart[i] = exp(-tauStart[i]);
+      }
+    float viewStepT = exp(-sigma * dt);
     vec3 x = entry + (s + 0.5 * dt) * dir;
     vec3 inScatter = vec3(0.0);
     for (int i = 0; i < lightCount; ++i) {
       vec3 toLight;
       float distance;
       vec3 E = lightArrival(i, x, toLight, distance);
-      float tauEnd = lightOpticalDepth(i, entry + (s + dt) * dir);
-      float u = max(sigma * dt + (tauEnd - tauStart[i]), -TAU_MAX);
-      float stepWeight = sigma * dt * exp(-tauStart[i]) * phi(u);
+      float tauEnd = lightOpticalDepth(i, entry + (s + dt) * dir), lightTEnd = exp(-tauEnd);
+      float stepWeight = sigma * dt * attenuatedPhi(sigma * dt + (tauEnd - tauStart[i]), lightTStart[i], lightTEnd, viewStepT);
       tauStart[i] = tauEnd;
+      lightTStart[i] = lightTEnd;
       // E p over the step: at its midpoint for a sun, integrated along it for a point light.
       vec3 lit = int(lights[i].radiance.w) == 0 ? E * henyeyGreenstein(dot(-toLight, -dir), anisotropy)
                                                 : pointLightStep(i, entry, dir, s, s + dt);
@@ -299,7 +323,7 @@ void main() {
     }
     haveStart = true;
     radiance += viewT * albedo * inScatter;
-    viewT *= exp(-sigma * dt);
+    viewT *= viewStepT;
     s += dt;
   }
 

@@ -11,10 +11,6 @@
 // cubic is monotone.
 // Channels, four a layer, all unorm16 (depths over [0, the light's depth range]):
 //   Kstart, Kend, G, depth of knot 1, ..., depth of knot N - 1.
-#ifdef CHANNELS
-const int LEVEL_LAYERS = CHANNELS / 4;
-const int LEVELS = CHANNELS - 2;
-
 // g(tau) = tau / (1 + tau) and its inverse.
 float levelOf(float tau) {
   return tau / (1.0 + tau);
@@ -22,6 +18,10 @@ float levelOf(float tau) {
 float tauOfLevel(float g) {
   return g / (1.0 - g);
 }
+
+#ifdef CHANNELS
+const int LEVEL_LAYERS = CHANNELS / 4;
+const int LEVELS = CHANNELS - 2;
 
 // Optical depth at knot j of a map whose last level is G.
 float knotTau(int j, float lastLevel) {

@@ -1,0 +1,42 @@
+// The slices map (MapKind::Slices): per texel, the absorbed fraction g(tau) = tau / (1 + tau)
+// (shaders/levels.glsl) at SLICES depths from Kstart (where the medium starts, g = 0) to Kend
+// (where it ends, or where tau reaches TAU_CUT; g = G there), in a 3D texture of 16-bit
+// slices, so that one trilinear fetch blends four texels and two slices at once. The slices
+// lie at equal steps of u, a piecewise-linear warp of depth through WARP_SEGMENTS + 1 knots
+// K_0 = Kstart < K_1 < ... < K_W = Kend, K_i where g reaches i G / W: every segment holds an
+// equal share of the absorbed light, so steep parts of the ray get as many slices as soft ones,
+// and blending neighbours at equal u moves a front sideways instead of smearing it. The knots
+// (depths over [0, the light's depth range]) are a 2D array beside it, four a layer,
+// KNOT_LAYERS a face. T never rises along a ray: each texel's slices grow with u, and so does
+// their blend.
+#ifdef SLICES
+const int KNOT_LAYERS = (WARP_SEGMENTS + 1) / 4;
+
+// Optical depth at depth s (world units along the texel's ray) from the slices map at (uv,
+// face), its knots read from `knotMap`.
+float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float s, float depthRange) {
+  float x = s / depthRange, layer = float(KNOT_LAYERS) * uvFace.z;
+  vec4 knots = textureLod(knotMap, vec3(uvFace.xy, layer), 0.0);  // K_0 .. K_3
+  if (x <= knots.x) return 0.0;
+  // u = the sum over segments [K_i, K_i+1] of the share of it below x, over W.
+  float u = 0.0;
+  for (int l = 0; l < KNOT_LAYERS; ++l) {
+    vec4 next = l + 1 < KNOT_LAYERS ? textureLod(knotMap, vec3(uvFace.xy, layer + float(l + 1)), 0.0) : vec4(2.0);
+    vec4 share = clamp((x - knots) / max(vec4(knots.yzw, next.x) - knots, vec4(1e-7)), 0.0, 1.0);
+    u += dot(share, l + 1 < KNOT_LAYERS ? vec4(1.0) : vec4(1.0, 1.0, 1.0, 0.0));  // K_W starts no segment
+    if (l + 1 < KNOT_LAYERS) knots = next;
+  }
+  u /= float(WARP_SEGMENTS);
+  float z = (uvFace.z * float(SLICES) + 0.5 + u * float(SLICES - 1)) / float(textureSize(slices, 0).z);
+  float g = min(textureLod(slices, vec3(uvFace.xy, z), 0.0).r, 0.99);
+  float tau = tauOfLevel(g);
+  if (u < 1.0) return tau;
+  // Past Kend. A cut ray goes on at its last segment's slope (a view step across a dense skin
+  // weighs its light by the tau it reaches at its end); the ramp keeps a blend of cut and
+  // uncut neighbours continuous.
+  float cut = clamp((tau - (TAU_CUT - 1.0)) / 0.5, 0.0, 1.0);
+  if (cut == 0.0) return tau;
+  float tauBefore = tauOfLevel(g * float(WARP_SEGMENTS - 1) / float(WARP_SEGMENTS));
+  return tau + cut * (tau - tauBefore) / max(knots.w - knots.z, 1e-7) * (x - knots.w);
+}
+#endif
