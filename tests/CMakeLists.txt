@@ -15,6 +15,11 @@ foreach(suite scene loader analytic afm_vs_dual stability golden leave_out)
   gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+# The command-line parser every program uses; no GL.
+add_executable(test_command_line test_command_line.cpp)
+target_link_libraries(test_command_line PRIVATE haze_command_line haze_options GTest::gtest_main)
+gtest_discover_tests(test_command_line DISCOVERY_TIMEOUT 60)
+
 add_test(NAME haze_render_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_haze_render.sh $<TARGET_FILE:haze-render>
          ${CMAKE_CURRENT_SOURCE_DIR})
 
