@@ -9,9 +9,11 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "command_line.h"
 #include "egl_context.h"
 #include "renderer.h"
 #include "timing.h"
@@ -47,23 +49,18 @@ int main(int argc, char** argv) {
   std::string file = HAZE_BENCH_VOLUME;
   int runs = 5, width = 640, height = 360, referenceSteps = 1024;
   std::vector<std::string> presets = {"draft", "preview", "final"};
-  bool presetsOnly = false;  // the first table only: no light counts, no leave-outs
-  for (int i = 1; i < argc; i += 2) {
-    std::string arg = argv[i];
-    if (arg == "--presets-only") {
-      presetsOnly = true;
-      --i;
-      continue;
-    }
-    if (i + 1 >= argc) { std::cerr << "haze-bench: " << arg << " needs a value\n"; return 2; }
-    if (arg == "--volume") file = argv[i + 1];
-    else if (arg == "--runs") runs = std::stoi(argv[i + 1]);
-    else if (arg == "--width") width = std::stoi(argv[i + 1]);
-    else if (arg == "--height") height = std::stoi(argv[i + 1]);
-    else if (arg == "--reference-steps") referenceSteps = std::stoi(argv[i + 1]);
-    else if (arg == "--presets") presets = bench::splitList(argv[i + 1]);
-    else { std::cerr << "haze-bench: unknown option " << arg << "\n"; return 2; }
-  }
+  bool presetsOnly = false;
+  CommandLine options("haze-bench");
+  options.value("--volume", "FILE", "the volume (default tests/data/ImageEngine_cortex_smoke.vdb)", text(file));
+  options.value("--runs", "N", "median of N runs (default 5)", positive(runs));
+  options.value("--width", "W", "image width in pixels (default 640)", positive(width));
+  options.value("--height", "H", "image height in pixels (default 360)", positive(height));
+  options.value("--reference-steps", "N", "light and view steps of the dual reference (default 1024)",
+                positive(referenceSteps));
+  options.value("--presets", "LIST", "the quality presets of the first table (default draft,preview,final)",
+                [&presets](const std::string& v) { presets = bench::splitList(v); });
+  options.flag("--presets-only", "the first table only: no light counts, no leave-outs", presetsOnly);
+  if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
   try {
     EglContext context;
     Renderer renderer;

@@ -10,11 +10,13 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "command_line.h"
 #include "egl_context.h"
 #include "renderer.h"
 #include "timing.h"
@@ -133,21 +135,16 @@ std::vector<Variant> variants() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || argv[1][0] == '-') {
-    std::cerr << "usage: haze-stability OUT.csv [--preset NAME] [--width W --height H] [--runs N] [--case NAME]\n";
-    return 2;
-  }
-  const std::string csvPath = argv[1];
-  std::string preset = "preview", only;
+  std::string csvPath, preset = "preview", only;
   int width = 160, height = 90, runs = 3;
-  for (int i = 2; i < argc; ++i) {
-    std::string arg = argv[i];
-    int* value = arg == "--width" ? &width : arg == "--height" ? &height : arg == "--runs" ? &runs : nullptr;
-    if (arg == "--preset" && i + 1 < argc) preset = argv[++i];
-    else if (arg == "--case" && i + 1 < argc) only = argv[++i];
-    else if (value && i + 1 < argc) *value = std::stoi(argv[++i]);
-    else { std::cerr << "haze-stability: bad option " << arg << "\n"; return 2; }
-  }
+  CommandLine options("haze-stability");
+  options.operand("OUT.csv", "the table to write, one row per case, method and variant", text(csvPath));
+  options.value("--preset", "NAME", "the quality preset (default preview)", text(preset));
+  options.value("--width", "W", "image width in pixels (default 160)", positive(width));
+  options.value("--height", "H", "image height in pixels (default 90)", positive(height));
+  options.value("--runs", "N", "median of N runs (default 3)", positive(runs));
+  options.value("--case", "NAME", "only the case of this name (default: all)", text(only));
+  if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
   try {
     EglContext context;
     Renderer renderer;

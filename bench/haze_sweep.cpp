@@ -13,9 +13,11 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "command_line.h"
 #include "egl_context.h"
 #include "renderer.h"
 #include "timing.h"
@@ -81,20 +83,16 @@ double psnrOrCap(double psnr) { return std::isfinite(psnr) ? psnr : 99.0; }
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || argv[1][0] == '-') {
-    std::cerr << "usage: haze-sweep OUT.csv [--runs N] [--width W --height H]\n";
-    return 2;
-  }
-  const std::string csvPath = argv[1];
+  std::string csvPath;
   int runs = 3, width = 320, height = 180;
   bool presets = false;
-  for (int i = 2; i < argc; ++i) {
-    std::string arg = argv[i];
-    int* value = arg == "--runs" ? &runs : arg == "--width" ? &width : arg == "--height" ? &height : nullptr;
-    if (arg == "--presets") presets = true;
-    else if (value && i + 1 < argc) *value = std::stoi(argv[++i]);
-    else { std::cerr << "haze-sweep: bad option " << arg << "\n"; return 2; }
-  }
+  CommandLine options("haze-sweep");
+  options.operand("OUT.csv", "the table to write, one row per volume, light and configuration", text(csvPath));
+  options.value("--runs", "N", "median of N runs (default 3)", positive(runs));
+  options.value("--width", "W", "image width in pixels (default 320)", positive(width));
+  options.value("--height", "H", "image height in pixels (default 180)", positive(height));
+  options.flag("--presets", "measure the draft, preview and final presets instead of the sweep", presets);
+  if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
   const std::vector<VolumeCase> volumes = {
       {"dense smoke", "ImageEngine_cortex_smoke.vdb", 1.0},
       {"thin cloud", "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb", 20.0},

@@ -4,14 +4,15 @@
 #include <httplib.h>
 #include <unistd.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "command_line.h"
 #include "sha256.h"
 #include "volume_id.h"
 
@@ -19,15 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-constexpr const char* kUsage =
-    "usage: haze [--server URL] [--token TOKEN] COMMAND\n"
-    "  upload FILE.vdb              store a volume; prints its id and description\n"
-    "  render SCENE.json -o OUT     render; OUT ends in .png or .exr. A local \"volume\" path is\n"
-    "                               uploaded first unless the server already has its sha256\n"
-    "  volumes                      list stored volumes\n"
-    "  health                       the server's renderer identity\n"
-    "  --server defaults to $HAZE_SERVER or http://127.0.0.1:8080; --token to $HAZE_TOKEN.\n";
 
 // Exit with `code` after printing `message`: only main's helpers call this.
 struct Failure {
@@ -124,29 +116,32 @@ int render(Connection& server, const fs::path& scenePath, const fs::path& outPat
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string url = std::getenv("HAZE_SERVER") ? std::getenv("HAZE_SERVER") : "http://127.0.0.1:8080";
-  std::string token = std::getenv("HAZE_TOKEN") ? std::getenv("HAZE_TOKEN") : "";
-  std::string outPath;
-  std::vector<std::string> args;
-  for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i];
-    std::string* option = arg == "--server" ? &url : arg == "--token" ? &token : arg == "-o" ? &outPath : nullptr;
-    if (option && i + 1 < argc) *option = argv[++i];
-    else if (arg == "-h" || arg == "--help") { std::cout << kUsage; return 0; }
-    else if (option || (!arg.empty() && arg[0] == '-')) { std::cerr << "haze: bad option '" << arg << "'\n" << kUsage; return 2; }
-    else args.push_back(arg);
-  }
-  const std::string command = args.empty() ? "" : args[0];
-  const std::size_t operands = command == "upload" || command == "render" ? 2 : 1;
-  if (args.size() != operands || (command == "render") != !outPath.empty() ||
-      (command != "upload" && command != "render" && command != "volumes" && command != "health")) {
-    std::cerr << kUsage;
-    return 2;
-  }
+  std::string url = "http://127.0.0.1:8080", token, outPath, command, operand;
+  haze::CommandLine options("haze");
+  options.operand("COMMAND", "upload, render, volumes or health (below)", haze::text(command));
+  options.optionalOperand("FILE", "upload's FILE.vdb or render's SCENE.json", haze::text(operand));
+  options.value("--server", "URL", "the server (default http://127.0.0.1:8080)", haze::text(url), "HAZE_SERVER");
+  options.value("--token", "TOKEN", "the server's bearer token (default: none)", haze::text(token), "HAZE_TOKEN");
+  options.value("-o", "OUT", "render's output: OUT.png or OUT.exr", haze::text(outPath));
+  options.notes(
+      "commands:\n"
+      "  upload FILE.vdb              store a volume; prints its id and description\n"
+      "  render SCENE.json -o OUT     render; OUT ends in .png or .exr. A local \"volume\" path is\n"
+      "                               uploaded first unless the server already has its sha256\n"
+      "  volumes                      list stored volumes\n"
+      "  health                       the server's renderer identity\n");
+  if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
+  const bool takesFile = command == "upload" || command == "render";
+  if (!takesFile && command != "volumes" && command != "health")
+    return options.fail("unknown command '" + command + "'");
+  if (takesFile && operand.empty()) return options.fail(command + ": missing FILE");
+  if (!takesFile && !operand.empty()) return options.fail(command + ": unexpected argument '" + operand + "'");
+  if (command == "render" && outPath.empty()) return options.fail("render: missing -o OUT");
+  if (command != "render" && !outPath.empty()) return options.fail("-o: only render writes a file");
   try {
     Connection server(url, token);
-    if (command == "render") return render(server, args[1], outPath);
-    httplib::Result result = command == "upload"  ? server.upload(readFile(args[1]))
+    if (command == "render") return render(server, operand, outPath);
+    httplib::Result result = command == "upload"  ? server.upload(readFile(operand))
                              : command == "volumes" ? server.get("/v1/volumes")
                                                     : server.get("/healthz");
     std::cout << json::parse(result->body).dump(2) << "\n";

@@ -15,5 +15,5 @@ haze_embed(embedded_web Files
   ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js)
 
 add_executable(haze-server main.cpp config.cpp routes.cpp render_service.cpp metrics.cpp ${embedded_web})
-target_link_libraries(haze-server PRIVATE haze_store haze_options PkgConfig::HTTPLIB Threads::Threads)
+target_link_libraries(haze-server PRIVATE haze_store haze_command_line haze_options PkgConfig::HTTPLIB Threads::Threads)
 add_dependencies(haze-server haze-inspect)

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 
+#include "command_line.h"
 #include "inspect.h"
 
 namespace haze {
@@ -23,8 +24,8 @@ struct ServerConfig {
   InspectLimits inspectLimits;                     // haze-inspect, the child that reads uploads
 };
 
-// Parses flags over environment variables over defaults. Throws std::invalid_argument with a
-// message naming the flag for a bad value; returns false when --help was asked for.
-bool parseServerConfig(int argc, char** argv, ServerConfig& config, std::string& usage);
+// haze-server's options, each setting a field of `config`: flags over environment variables
+// over the defaults above once parsed.
+CommandLine serverCommandLine(ServerConfig& config);
 
 }  // namespace haze

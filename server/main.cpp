@@ -6,6 +6,7 @@
 #include <chrono>
 #include <csignal>
 #include <iostream>
+#include <optional>
 #include <thread>
 
 #include "config.h"
@@ -25,16 +26,7 @@ void onSignal(int) { stopRequested = true; }
 int main(int argc, char** argv) {
   // 1. Config.
   haze::ServerConfig config;
-  std::string usage;
-  try {
-    if (!haze::parseServerConfig(argc, argv, config, usage)) {
-      std::cout << usage;
-      return 0;
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "haze-server: " << e.what() << "\n" << usage;
-    return 2;
-  }
+  if (std::optional<int> status = haze::serverCommandLine(config).parseOrStatus(argc, argv)) return *status;
   std::unique_ptr<haze::VolumeStore> store;
   try {
     store = std::make_unique<haze::VolumeStore>(config.dataDir, haze::defaultInspector(), config.inspectLimits);

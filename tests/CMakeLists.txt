@@ -19,6 +19,8 @@ endforeach()
 add_executable(test_command_line test_command_line.cpp)
 target_link_libraries(test_command_line PRIVATE haze_command_line haze_options GTest::gtest_main)
 gtest_discover_tests(test_command_line DISCOVERY_TIMEOUT 60)
+# Each program's --help and refusals of bad flags (all programs share one bin folder).
+add_test(NAME command_lines COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_command_lines.sh $<TARGET_FILE_DIR:haze-server>)
 
 add_test(NAME haze_render_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_haze_render.sh $<TARGET_FILE:haze-render>
          ${CMAKE_CURRENT_SOURCE_DIR})

@@ -4,38 +4,34 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "command_line.h"
 #include "egl_context.h"
 #include "error.h"
 #include "renderer.h"
 
-namespace {
-
-constexpr const char* kUsage =
-    "usage: haze-render SCENE.json -o OUT.png|OUT.exr [--stats [--compare-dual]]\n"
-    "  The output format follows the extension of OUT. --stats prints one JSON object\n"
-    "  (method, passes with milliseconds, map parameters, what the march did, image size)\n"
-    "  to standard output;\n"
-    "  --compare-dual adds the image's error against method dual at the same quality.\n";
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  std::filesystem::path scenePath, outPath;
+  std::string sceneFile, outFile;
   bool stats = false, compareDual = false;
-  for (int i = 1; i < argc; ++i) {
-    std::string arg = argv[i];
-    if (arg == "-o" && i + 1 < argc) outPath = argv[++i];
-    else if (arg == "--stats") stats = true;
-    else if (arg == "--compare-dual") compareDual = true;
-    else if (arg == "-h" || arg == "--help") { std::cout << kUsage; return 0; }
-    else if (!arg.empty() && arg[0] != '-' && scenePath.empty()) scenePath = arg;
-    else { std::cerr << "haze-render: unexpected argument '" << arg << "'\n" << kUsage; return 2; }
-  }
-  if (scenePath.empty() || outPath.empty() || (compareDual && !stats)) { std::cerr << kUsage; return 2; }
+  haze::CommandLine options("haze-render");
+  options.operand("SCENE.json", "the scene (docs/SCENE.md); a relative volume path is relative to it",
+                  haze::text(sceneFile));
+  options.value("-o", "OUT", "the image: OUT.png (8-bit sRGB) or OUT.exr (linear), by its extension",
+                haze::text(outFile));
+  options.flag("--stats", "print one JSON object to standard output: method, passes with milliseconds,\n"
+                          "map parameters, what the march did, image size", stats);
+  options.flag("--compare-dual", "with --stats: add the image's error against method dual at the same quality",
+               compareDual);
+  options.notes("exit status: 0 rendered; 1 no usable GPU/GL or an internal failure; 2 bad usage, scene or volume.\n"
+                "HAZE_EGL_PLATFORM=device|surfaceless forces an EGL platform.\n");
+  if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
+  if (outFile.empty()) return options.fail("missing -o OUT");
+  if (compareDual && !stats) return options.fail("--compare-dual: needs --stats");
+  const std::filesystem::path scenePath = sceneFile, outPath = outFile;
   std::string extension = outPath.extension().string();
   if (extension != ".png" && extension != ".exr") {
     std::cerr << "haze-render: " << outPath.string() << ": the output must end in .png or .exr\n";
