@@ -1,8 +1,8 @@
 // haze-sweep: the error-versus-time study. For three real volumes (dense smoke, thin cloud,
 // the sharp-edged Bifrost torus) under a sun and a grazing point light, it varies one
-// quality parameter at a time around a base point (map 256, 16 coefficients, 128 light
-// and view steps) for afm (coefficients, light steps, view
-// steps, map size) and dual (light steps, view steps), and writes one CSV row per
+
+
+
 // configuration: median milliseconds of the map build and of the camera pass (GPU work
 // finished before each clock stops), and the error against a converged reference (dual at
 // 1024 light and view steps, whose own difference from 2048 steps is in every row).
@@ -52,10 +52,10 @@ std::vector<Config> presetConfigs() {
 }
 
 std::vector<Config> configs() {
-  // The point every series passes through (the study that chose the presets): 256-texel map,
-  // 16 coefficients, 128 light and view steps. A small map keeps the sweep to minutes on
+  // The point every series passes through (the study that chose the presets): the slices map,
+  // 256 texels, 48 slices, 128 light and view steps. A small map keeps the sweep to minutes on
   // llvmpipe; the map_size series covers 128 to 1024.
-  const Quality base{"sweep", 256, 16, 128, 128};
+  const Quality base{"sweep", 256, 48, 128, 128, MapKind::Slices};
   std::vector<Config> out;
   auto vary = [&](Method method, const std::string& parameter, std::vector<int> values) {
     for (int v : values) {
@@ -64,15 +64,17 @@ std::vector<Config> configs() {
       if (parameter == "light_steps") q.lightSteps = v;
       if (parameter == "view_steps") q.viewSteps = v;
       if (parameter == "map_size") q.mapSize = v;
+      if (parameter == "levels coefficients") q.coefficients = v, q.map = MapKind::Levels;
       if (parameter == "dct coefficients") q.coefficients = v, q.map = MapKind::Dct;
       out.push_back({method, parameter, v, q});
     }
   };
-  vary(Method::Afm, "coefficients", {4, 8, 16, 24, 32});
+  vary(Method::Afm, "coefficients", {16, 24, 40, 56});
   vary(Method::Afm, "light_steps", {32, 64, 128, 256});
   vary(Method::Afm, "view_steps", {32, 64, 128, 256, 512});
   vary(Method::Afm, "map_size", {128, 256, 512, 1024});
-  vary(Method::Afm, "dct coefficients", {8, 16, 32});  // the seed's map, for comparison
+  vary(Method::Afm, "levels coefficients", {8, 16, 32});  // the previous default, for comparison
+  vary(Method::Afm, "dct coefficients", {8, 16, 32});     // the seed's map
   vary(Method::Dual, "light_steps", {16, 32, 64, 128, 256, 512});
   vary(Method::Dual, "view_steps", {32, 64, 128, 256, 512});
   return out;

@@ -114,7 +114,7 @@ struct LightMap {
   Texture knots;         // slices only: 2D array, RGBA32F, the warp knots, (W + 1) / 4 layers a face
   Texture shadow;        // 2D array, R32F, one layer per face; empty without solids
   LightGpu projection;   // radiance left zero: it does not change the map
-  MapKind kind = MapKind::Levels;
+  MapKind kind = MapKind::Slices;
   int coefficientCount = 0;
   MapBasis basis = MapBasis::OpticalDepth;
   std::uint64_t bytes = 0;

@@ -250,9 +250,9 @@ Output readOutput(const json& value) {
 // Chosen from the error-versus-time study (docs/ERROR_VS_TIME.md): the view steps dominate
 // the error, maps beyond 256 texels and light steps beyond 128 barely matter at preview.
 Quality qualityPreset(const std::string& name, const std::string& field) {
-  if (name == "draft") return {"draft", 128, 8, 64, 64};
-  if (name == "preview") return {"preview", 256, 16, 128, 192};
-  if (name == "final") return {"final", 512, 32, 256, 384};
+  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices};
+  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices};
+  if (name == "final") return {"final", 512, 60, 256, 384, MapKind::Slices};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
 

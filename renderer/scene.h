@@ -67,7 +67,7 @@ struct Quality {
   int coefficients = 0;
   int lightSteps = 0;
   int viewSteps = 0;
-  MapKind map = MapKind::Levels;
+  MapKind map = MapKind::Slices;
 };
 
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.

@@ -34,8 +34,9 @@ bool lit(ivec2 q) {
   return imageLoad(sliceImage, ivec3(q, texel.z * SLICES + SLICES - 1)).r > 0.0;
 }
 
+// Slice k holds g(tau), never above G (float rounding near Kend must not let T rise there).
 void storeSlice(int k, float tau) {
-  imageStore(sliceImage, ivec3(texel.xy, texel.z * SLICES + k), vec4(levelOf(tau)));
+  imageStore(sliceImage, ivec3(texel.xy, texel.z * SLICES + k), vec4(min(levelOf(tau), lastLevel)));
 }
 
 // The depth of slice k: equal steps of u, through the warp.
@@ -51,12 +52,14 @@ float sliceDepth(int k) {
 bool record(int pass, float start, float subDt, float tauBefore, float dtau) {
   float end = start + subDt;
   if (pass == 1) {
-    for (; j < WARP_SEGMENTS && tauBefore + dtau >= nextTau; nextTau = tauOfLevel(float(++j) / float(WARP_SEGMENTS) * lastLevel))
-      warp[j] = start + (nextTau - tauBefore) / dtau * subDt;
+    if (tauBefore + dtau >= nextTau)
+      for (; j < WARP_SEGMENTS && tauBefore + dtau >= nextTau; nextTau = tauOfLevel(float(++j) / float(WARP_SEGMENTS) * lastLevel))
+        warp[j] = start + (nextTau - tauBefore) / dtau * subDt;
     return j >= WARP_SEGMENTS;
   }
-  for (; j < SLICES - 1 && sliceDepth(j) <= end; ++j)
-    storeSlice(j, tauBefore + dtau * clamp((sliceDepth(j) - start) / subDt, 0.0, 1.0));
+  if (sliceDepth(j) <= end)
+    for (; j < SLICES - 1 && sliceDepth(j) <= end; ++j)
+      storeSlice(j, tauBefore + dtau * clamp((sliceDepth(j) - start) / subDt, 0.0, 1.0));
   return j >= SLICES - 1;
 }
 
@@ -77,9 +80,8 @@ void storeTexel() {
     imageStore(knotImage, ivec3(texel.xy, KNOT_LAYERS * texel.z + l), lit ? knots : vec4(0.0));
   }
   // The slices the march did not reach (all of them when the ray missed the medium): G.
-  float tauLast = tauOfLevel(lastLevel);
   if (!lit) j = 0;
-  for (; j < SLICES; ++j) storeSlice(j, tauLast);
+  for (; j < SLICES; ++j) storeSlice(j, 1e30);
 }
 
 void fillEmpty(int size) {
@@ -108,8 +110,9 @@ float channels[CHANNELS];  // Kstart, Kend, G, knots 1 .. N - 1, normalized dept
 
 // Pass 1: the depth of each knot j = 1 .. N - 1, where tau reaches knotTau(j, G).
 bool record(int pass, float start, float subDt, float tauBefore, float dtau) {
-  for (; j < LEVELS && tauBefore + dtau >= nextTau; nextTau = knotTau(++j, lastLevel))
-    channels[j + 2] = (start + (nextTau - tauBefore) / dtau * subDt) / lights[lightIndex].map.w;
+  if (tauBefore + dtau >= nextTau)
+    for (; j < LEVELS && tauBefore + dtau >= nextTau; nextTau = knotTau(++j, lastLevel))
+      channels[j + 2] = (start + (nextTau - tauBefore) / dtau * subDt) / lights[lightIndex].map.w;
   return j >= LEVELS;
 }
 
@@ -182,31 +185,36 @@ void main() {
   for (int pass = 0; pass < PASSES; ++pass) {
     float tauBefore = 0.0;
     bool done = false;
-    // llvmpipe ends an invocation's loops after 65535 iterations in all: at most this many
-    // substeps a pass, the same in every pass, keeps them all within it at 4096 light steps.
+    // llvmpipe ends an invocation's loops after 65535 iterations in all (and a loop entered
+    // counts even when its body does not run): one loop iteration per substep, record's loops
+    // entered only when they record, and at most this many extra substeps a pass keep every
+    // pass within it at 4096 light steps.
     int substepBudget = 4096 / PASSES;
-    for (int m = 0; m < lightSteps && !done; ++m) {
-      float coarse = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
-      // Stiff: the blocks at either end of the step could extinguish the light within it
-      // (the midpoint alone can miss a dense front in the step's far half).
-      float stiffest = max(blockMaxSigma(ov + (kin + float(m) * dt) * dv), blockMaxSigma(ov + (kin + float(m + 1) * dt) * dv));
-      int parts = stiffest * dt > STIFF_STEP && substepBudget > 0 ? SUBSTEPS : 1;
-      substepBudget -= parts - 1;
-      float subDt = dt / float(parts);
-      for (int n = 0; n < parts && !done; ++n) {
-        float start = kin + float(m) * dt + float(n) * subDt;
-        float dtau = parts == 1 ? coarse : sigmaAtVoxel(ov + (start + 0.5 * subDt) * dv) * subDt;
-        if (!(dtau > 0.0)) continue;
-        float tauAfter = tauBefore + dtau;
-        if (pass == 0) {
-          if (kstart < 0.0) kstart = start;
-          done = tauAfter >= TAU_CUT;
-          kend = done ? start + (TAU_CUT - tauBefore) / dtau * subDt : start + subDt;
-        } else {
-          done = record(pass, start, subDt, tauBefore, dtau);
-        }
-        tauBefore = min(tauAfter, TAU_CUT);
+    float blockAtStart = blockMaxSigma(ov + kin * dv), coarse = 0.0, subDt = dt;
+    int parts = 1;
+    for (int m = 0, n = 0; m < lightSteps && !done; n = n + 1 == parts ? 0 : n + 1, m += n == 0 ? 1 : 0) {
+      if (n == 0) {
+        coarse = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
+        // Stiff: the blocks at either end of the step could extinguish the light within it
+        // (the midpoint alone can miss a dense front in the step's far half).
+        float blockAtEnd = blockMaxSigma(ov + (kin + float(m + 1) * dt) * dv);
+        parts = max(blockAtStart, blockAtEnd) * dt > STIFF_STEP && substepBudget > 0 ? SUBSTEPS : 1;
+        blockAtStart = blockAtEnd;
+        substepBudget -= parts - 1;
+        subDt = dt / float(parts);
       }
+      float start = kin + float(m) * dt + float(n) * subDt;
+      float dtau = parts == 1 ? coarse : sigmaAtVoxel(ov + (start + 0.5 * subDt) * dv) * subDt;
+      if (!(dtau > 0.0)) continue;
+      float tauAfter = tauBefore + dtau;
+      if (pass == 0) {
+        if (kstart < 0.0) kstart = start;
+        done = tauAfter >= TAU_CUT;
+        kend = done ? start + (TAU_CUT - tauBefore) / dtau * subDt : start + subDt;
+      } else {
+        done = record(pass, start, subDt, tauBefore, dtau);
+      }
+      tauBefore = min(tauAfter, TAU_CUT);
     }
     if (pass == 0) {
       lastLevel = levelOf(tauBefore);

@@ -137,9 +137,14 @@ TEST(LeaveOut, EachMapIsOnlyAsLargeAsTheQualityAsks) {
     PassTimes times;
     LightMap map = renderer().buildLightMap(gpu, scene, 0, times);
     const Quality& q = scene.quality;
-    // Levels: one face (a sun), coefficients / 4 layers of RGBA16 (8 bytes a texel).
-    EXPECT_EQ(map.bytes, std::uint64_t(q.mapSize) * q.mapSize * (q.coefficients / 4) * 8) << preset;
+    // Slices: one face (a sun), coefficients R16 slices and two RGBA32F layers of warp knots.
+    EXPECT_EQ(map.kind, MapKind::Slices);
+    EXPECT_EQ(map.bytes, std::uint64_t(q.mapSize) * q.mapSize * (2 * q.coefficients + 2 * 16)) << preset;
     EXPECT_EQ(map.coefficientCount, q.coefficients);
+    // Levels: coefficients / 4 layers of RGBA16 (8 bytes a texel).
+    scene.quality.map = MapKind::Levels;
+    LightMap levels = renderer().buildLightMap(gpu, scene, 0, times);
+    EXPECT_EQ(levels.bytes, std::uint64_t(q.mapSize) * q.mapSize * (q.coefficients / 4) * 8) << preset;
     // DCT: one range layer, one warp layer and coefficients / 4 layers of RGBA32F.
     scene.quality.map = MapKind::Dct;
     LightMap dct = renderer().buildLightMap(gpu, scene, 0, times);

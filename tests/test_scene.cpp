@@ -64,15 +64,19 @@ TEST(Scene, MissingQualityIsThePreviewPresetsValues) {
     EXPECT_EQ(q.coefficients, preview.coefficients);
     EXPECT_EQ(q.lightSteps, preview.lightSteps);
     EXPECT_EQ(q.viewSteps, preview.viewSteps);
-    EXPECT_EQ(q.map, MapKind::Levels);
+    EXPECT_EQ(q.map, MapKind::Slices);
   }
-  EXPECT_EQ(qualityPreset("preview").mapSize, 256);
+  EXPECT_EQ(qualityPreset("preview").mapSize, 512);
+  EXPECT_EQ(qualityPreset("preview").coefficients, 56);
   EXPECT_EQ(qualityPreset("preview").viewSteps, 192);
 }
 
 TEST(Scene, QualityMapChoosesTheRepresentation) {
   EXPECT_EQ(parseSceneText(R"({"volume": "a", "quality": {"map": "dct"}})").quality.map, MapKind::Dct);
   EXPECT_EQ(parseSceneText(R"({"volume": "a", "quality": {"map": "levels"}})").quality.map, MapKind::Levels);
+  EXPECT_EQ(parseSceneText(R"({"volume": "a", "quality": {"map": "slices"}})").quality.map, MapKind::Slices);
+  EXPECT_EQ(parseSceneText(R"({"volume": "a", "quality": {"preset": "final", "map": "levels"}})").quality.coefficients,
+            qualityPreset("final").coefficients);
 }
 
 TEST(Scene, EmissionFieldsAndDefaults) {

@@ -141,6 +141,9 @@ class RawConnection {
 };
 
 // Seconds /healthz takes to answer 200 on a fresh connection (a failure is a test failure).
+// Tests bound it at kHealthzSeconds: a server whose connection slots are all held answers only
+// after its 15 s timeout, while a loaded 2-core CI machine has been measured at 1.02 s.
+constexpr double kHealthzSeconds = 3.0;
 double healthzSeconds(const Server& server) {
   auto c = server.client();
   auto start = std::chrono::steady_clock::now();
@@ -473,7 +476,7 @@ TEST(Server, IdleConnectionsLeaveHealthzAnswering) {
     ASSERT_TRUE(idle.back()->send("GET /hea")) << "connection " << i;
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // all 64 accepted and waiting
-  EXPECT_LT(healthzSeconds(server), 1.0) << "/healthz beside 64 idle connections";
+  EXPECT_LT(healthzSeconds(server), kHealthzSeconds) << "/healthz beside 64 idle connections";
 }
 
 // Files that crash or balloon OpenVDB's reader are read in a child process: the upload gets a
@@ -519,7 +522,7 @@ TEST(Server, SlowUploadsAndKillsDuringUploadsLoseNothing) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
     });
-    EXPECT_LT(healthzSeconds(server), 1.0) << "/healthz beside 16 trickling uploads";
+    EXPECT_LT(healthzSeconds(server), kHealthzSeconds) << "/healthz beside 16 trickling uploads";
     auto c = server.client();
     if (round == 0) {
       EXPECT_EQ(upload(c, kTorus)->status, 201);  // a whole upload still goes through

@@ -316,7 +316,7 @@ TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
   Renderer plain;                     // the DCT series without warp or window, for contrast
   plain.tuning.map.warp = false;
   plain.tuning.map.window = MapWindow::None;
-  double plainWorst = 0, levelsWorst = 0;
+  double plainWorst = 0, levelsWorst = 0, slicesWorst = 0;
   for (const Stiff& c : cases) {
     Volume volume = loadVolume(c.file);
     GpuVolume gpu = haze.upload(volume);
@@ -327,13 +327,18 @@ TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
       scene.lights = {c.light};
       scene.densityScale = c.densityScale;
       PassTimes times;
+      MapReport slices = analyseLightMap(haze.buildLightMap(gpu, scene, 0, times));
+      scene.quality.map = MapKind::Levels;
       MapReport levels = analyseLightMap(haze.buildLightMap(gpu, scene, 0, times));
       scene.quality.map = MapKind::Dct;
       MapReport report = analyseLightMap(haze.buildLightMap(gpu, scene, 0, times));
       MapReport before = analyseLightMap(plain.buildLightMap(gpu, scene, 0, times));
-      std::cout << c.name << ", " << preset << ": largest rise, levels " << levels.maxRise << ", dct "
+      std::cout << c.name << ", " << preset << ": largest rise, slices " << slices.maxRise << ", levels " << levels.maxRise << ", dct "
                 << report.maxRise << " (plain series " << before.maxRise << "), mean " << report.meanRise
                 << " over " << report.rays << " rays\n";
+      EXPECT_GT(slices.rays, 0u) << c.name;
+      EXPECT_LE(slices.maxRise, 0.01) << c.name << ", " << preset;
+      EXPECT_EQ(slices.rangeViolations, 0u) << c.name << ", " << preset;
       EXPECT_GT(levels.rays, 0u) << c.name;
       EXPECT_GT(report.rays, 0u) << c.name;
       EXPECT_LE(levels.maxRise, 0.01) << c.name << ", " << preset;
@@ -341,10 +346,11 @@ TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
       EXPECT_LE(report.maxRise, 0.05) << c.name << ", " << preset;
       plainWorst = std::max(plainWorst, before.maxRise);
       levelsWorst = std::max(levelsWorst, levels.maxRise);
+      slicesWorst = std::max(slicesWorst, slices.maxRise);
     }
   }
   EXPECT_GT(plainWorst, 0.1) << "the plain series should ring on these cases";
-  std::cout << "levels: largest rise " << levelsWorst << "\n";
+  std::cout << "levels: largest rise " << levelsWorst << "; slices: " << slicesWorst << "\n";
 }
 
 }  // namespace
