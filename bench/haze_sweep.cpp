@@ -1,8 +1,8 @@
 // haze-sweep: the error-versus-time study. For three real volumes (dense smoke, thin cloud,
 // the sharp-edged Bifrost torus) under a sun and a grazing point light, it varies one
-
-
-
+// quality parameter at a time around a base point (the slices map, 256 texels, 48 slices, 128
+// light and view steps) for afm (slices, light steps, view steps, map size; the levels map's
+// and the DCT's values) and dual (light steps, view steps), and writes one CSV row per
 // configuration: median milliseconds of the map build and of the camera pass (GPU work
 // finished before each clock stops), and the error against a converged reference (dual at
 // 1024 light and view steps, whose own difference from 2048 steps is in every row).
