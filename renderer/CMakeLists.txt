@@ -13,6 +13,6 @@ add_library(haze_renderer STATIC
   ${embedded_shaders})
 target_include_directories(haze_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(haze_renderer
-  PUBLIC glm::glm nlohmann_json::nlohmann_json OpenGL::OpenGL OpenGL::EGL
-  PRIVATE haze_options OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG)
+  PUBLIC glm::glm nlohmann_json::nlohmann_json
+  PRIVATE haze_options OpenGL::OpenGL OpenGL::EGL OpenVDB::openvdb OpenEXR::OpenEXR PNG::PNG)
 

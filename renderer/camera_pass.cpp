@@ -92,23 +92,23 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const int width = scene.output.width, height = scene.output.height;
   Texture target = createTexture(GL_TEXTURE_2D);
   glTextureStorage2D(target.name(), 1, GL_RGBA32F, width, height);
-  GLuint program = afm ? afmProgram(scene.quality.map, scene.quality.coefficients).name() : dualProgram_.name();
+  GLuint program = afm ? afmProgram(scene.quality.map, scene.quality.coefficients) : programs_->dual.name();
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   // One array of every light's map layers (and one of shadow layers): a dynamically indexed
   // array of samplers costs llvmpipe a third of the camera pass, even in programs that never
   // read a map. With one light its own textures serve.
-  Texture attenuationLayers, rangeLayers, shadowLayers;
+  Texture attenuationLayers, knotLayers, shadowLayers;
   if (afm && !maps.empty()) {
-    std::vector<const Texture*> attenuation, range, shadow;
+    std::vector<const Texture*> attenuation, knots, shadow;
     for (const LightMap* map : maps) {
-      attenuation.push_back(&map->attenuation);
-      range.push_back(&map->knots);
-      shadow.push_back(&map->shadow);
+      attenuation.push_back(&map->textures->attenuation);
+      knots.push_back(&map->textures->knots);
+      shadow.push_back(&map->textures->shadow);
     }
     const bool slices = scene.quality.map == MapKind::Slices;
     attenuationLayers = bindStacked(kLightMapUnit, attenuation, slices ? GL_TEXTURE_3D : GL_TEXTURE_2D_ARRAY);
-    if (slices) rangeLayers = bindStacked(kLightRangeUnit, range);
+    if (slices) knotLayers = bindStacked(kLightKnotsUnit, knots);
     if (!scene.solids.empty()) shadowLayers = bindStacked(kShadowMapUnit, shadow);
   }
   glm::dvec3 right = glm::cross(camera.forward, camera.up);
@@ -131,15 +131,15 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "earlyStop", tuning.earlyStop ? 1 : 0);
   // Emission: only where the scene asks for it and the volume carries the grid.
   // The caller loads the volume with the scene's emission grid (loadVolume's emissionGrid).
-  assert(!scene.emission || volume.empty || volume.emission.name() != 0);
-  const bool emits = scene.emission && volume.emission.name() != 0;
+  assert(!scene.emission || volume.empty || volume.emits);
+  const bool emits = scene.emission && volume.emits;
   set(program, "emissionMode", !emits ? 0 : scene.emission->mode == EmissionMode::Color ? 1 : 2);
   set(program, "emissionScale", emits && scene.emission->mode == EmissionMode::Color
                                     ? glm::vec3(scene.emission->color * scene.emission->intensity)
                                     : glm::vec3(emits ? float(scene.emission->intensity) : 0.0f));
   set(program, "temperatureScale", emits ? float(scene.emission->temperatureScale) : 0.0f);
-  glBindTextureUnit(kEmissionUnit, emits ? volume.emission.name() : volume.density.name());
-  glBindTextureUnit(kEmissionUnit + 1, blackbody_.name());
+  glBindTextureUnit(kEmissionUnit, (emits ? volume.textures->emission : volume.textures->density).name());
+  glBindTextureUnit(kEmissionUnit + 1, programs_->blackbody.name());
   std::uint32_t zeroCounts[10] = {};  // camera.comp's Counts: five 64-bit counts as (low, high)
   Buffer counts = createBuffer(sizeof zeroCounts, zeroCounts);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, counts.name());
@@ -156,9 +156,11 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   constexpr long kLoopBudget = 32768;
   const long lightLoops = long(scene.lights.size()), solidLoops = long(scene.solids.size());
   // Loops per light lookup, counted as if none unrolled: the levels search runs over every
-  // layer and channel; the DCT's series, 6. Point lights add the 3-node quadrature.
+  // layer and channel; the slices' warp over its knot layers; the DCT's series, 6. Point
+  // lights add the 3-node quadrature.
   const long layers = scene.quality.coefficients / 4;
-  const long lookupLoops = scene.quality.map == MapKind::Dct ? 6 : scene.quality.map == MapKind::Slices ? kKnotLayers : 2 + 5 * layers;
+  const MapKind kind = scene.quality.map;
+  const long lookupLoops = kind == MapKind::Dct ? 6 : kind == MapKind::Slices ? kKnotLayers : 2 + 5 * layers;
   const long perStep = afm ? 1 + lightLoops * (lookupLoops + 4 + solidLoops)
                            : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + solidLoops + 2);
   const int chunkIterations = int(std::max(1L, kLoopBudget / perStep));

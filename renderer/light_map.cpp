@@ -124,8 +124,8 @@ MapReport analyseSlices(const LightMap& map) {
   const int slices = map.coefficientCount;
   const std::size_t faceTexels = std::size_t(size) * size;
   std::vector<float> g(faceTexels * faces * slices), knots(faceTexels * kKnotLayers * faces * 4);
-  glGetTextureImage(map.attenuation.name(), 0, GL_RED, GL_FLOAT, GLsizei(g.size() * sizeof(float)), g.data());
-  glGetTextureImage(map.knots.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(knots.size() * sizeof(float)), knots.data());
+  glGetTextureImage(map.textures->attenuation.name(), 0, GL_RED, GL_FLOAT, GLsizei(g.size() * sizeof(float)), g.data());
+  glGetTextureImage(map.textures->knots.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(knots.size() * sizeof(float)), knots.data());
   checkGl("light map read-back");
   MapReport report;
   double riseSum = 0;
@@ -164,7 +164,7 @@ MapReport analyseLightMap(const LightMap& map) {
   const int perFace = (levels ? 0 : 2) + map.coefficientCount / 4;
   const std::size_t layerFloats = std::size_t(size) * size * 4;
   std::vector<float> data(layerFloats * faces * perFace);
-  glGetTextureImage(map.attenuation.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(data.size() * sizeof(float)), data.data());
+  glGetTextureImage(map.textures->attenuation.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(data.size() * sizeof(float)), data.data());
   checkGl("light map read-back");
 
   constexpr int kPoints = 65;
@@ -225,21 +225,21 @@ MapReport analyseLightMap(const LightMap& map) {
 }
 
 // Levels (shaders/light_march.comp): the march, then the fill of empty texels' knots.
-void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
+void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
   const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
   const int layers = faces * scene.quality.coefficients / 4;
-  map.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
-  glTextureStorage3D(map.attenuation.name(), 1, GL_RGBA16, size, size, layers);
-  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(map.attenuation.name(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  GLuint program = lightProgram(MapKind::Levels, scene.quality.coefficients).name();
+  textures.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(textures.attenuation.name(), 1, GL_RGBA16, size, size, layers);
+  glTextureParameteri(textures.attenuation.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(textures.attenuation.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(textures.attenuation.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(textures.attenuation.name(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  GLuint program = lightProgram(MapKind::Levels, scene.quality.coefficients);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
   set(program, "lightSteps", scene.quality.lightSteps);
-  glBindImageTexture(0, map.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA16);
+  glBindImageTexture(0, textures.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA16);
   for (int fill = 0; fill < 2; ++fill) {
     set(program, "fillPass", fill);
     glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
@@ -250,7 +250,7 @@ void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap
 
 // Slices (shaders/light_march.comp with SLICES): the same march, then the fill of empty
 // texels' ranges.
-void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
+void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
   const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
   const int slices = scene.quality.coefficients;
   auto linear = [](const Texture& t) {
@@ -258,19 +258,19 @@ void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap
     for (GLenum p : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
       glTextureParameteri(t.name(), p, GL_CLAMP_TO_EDGE);
   };
-  map.attenuation = createTexture(GL_TEXTURE_3D);
-  glTextureStorage3D(map.attenuation.name(), 1, GL_R16, size, size, faces * slices);
-  linear(map.attenuation);
-  map.knots = createTexture(GL_TEXTURE_2D_ARRAY);
-  glTextureStorage3D(map.knots.name(), 1, GL_RGBA32F, size, size, kKnotLayers * faces);
-  linear(map.knots);
-  GLuint program = lightProgram(MapKind::Slices, slices).name();
+  textures.attenuation = createTexture(GL_TEXTURE_3D);
+  glTextureStorage3D(textures.attenuation.name(), 1, GL_R16, size, size, faces * slices);
+  linear(textures.attenuation);
+  textures.knots = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(textures.knots.name(), 1, GL_RGBA32F, size, size, kKnotLayers * faces);
+  linear(textures.knots);
+  GLuint program = lightProgram(MapKind::Slices, slices);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
   set(program, "lightSteps", scene.quality.lightSteps);
-  glBindImageTexture(0, map.knots.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA32F);
-  glBindImageTexture(1, map.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_R16);
+  glBindImageTexture(0, textures.knots.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA32F);
+  glBindImageTexture(1, textures.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_R16);
   for (int fill = 0; fill < 2; ++fill) {
     set(program, "fillPass", fill);
     glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
@@ -280,12 +280,12 @@ void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap
 }
 
 // The seed's DCT (shaders/light_map.comp) with tuning.map's variant.
-void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map) const {
+void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
   const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
   const int layers = faces * (2 + scene.quality.coefficients / 4);
-  map.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
-  glTextureStorage3D(map.attenuation.name(), 1, GL_RGBA32F, size, size, layers);
-  GLuint program = lightProgram(MapKind::Dct, scene.quality.coefficients).name();
+  textures.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(textures.attenuation.name(), 1, GL_RGBA32F, size, size, layers);
+  GLuint program = lightProgram(MapKind::Dct, scene.quality.coefficients);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
@@ -295,7 +295,7 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
   set(program, "warp", tuning.map.warp ? 1 : 0);
   set(program, "windowMode", int(tuning.map.window));
   set(program, "monotoneTolerance", float(tuning.map.riseTolerance));
-  glBindImageTexture(0, map.attenuation.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+  glBindImageTexture(0, textures.attenuation.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
   glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
   map.bytes = std::uint64_t(size) * size * layers * 16;
@@ -318,25 +318,27 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
   bindLights({map.projection}, lights);
   Buffer solids = solidsBuffer(scene, volume);
 
+  auto textures = std::make_shared<MapTextures>();
+  map.textures = textures;
   Stopwatch lightClock;
-  if (map.kind == MapKind::Levels) buildLevels(volume, scene, map);
-  else if (map.kind == MapKind::Slices) buildSlices(volume, scene, map);
-  else buildDct(volume, scene, map);
+  if (map.kind == MapKind::Levels) buildLevels(volume, scene, map, *textures);
+  else if (map.kind == MapKind::Slices) buildSlices(volume, scene, map, *textures);
+  else buildDct(volume, scene, map, *textures);
   glFinish();
   times.add("light_map_" + std::to_string(index), lightClock.ms());
 
   if (!scene.solids.empty()) {
     Stopwatch shadowClock;
-    map.shadow = createTexture(GL_TEXTURE_2D_ARRAY);
-    glTextureStorage3D(map.shadow.name(), 1, GL_R32F, size, size, faces);
-    glTextureParameteri(map.shadow.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTextureParameteri(map.shadow.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    GLuint program = shadowProgram_.name();
+    textures->shadow = createTexture(GL_TEXTURE_2D_ARRAY);
+    glTextureStorage3D(textures->shadow.name(), 1, GL_R32F, size, size, faces);
+    glTextureParameteri(textures->shadow.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(textures->shadow.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    GLuint program = programs_->shadow.name();
     glUseProgram(program);
     setVolumeUniforms(program, volume, scene);
     set(program, "lightIndex", 0);
     set(program, "solidCount", int(scene.solids.size()));
-    glBindImageTexture(0, map.shadow.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_R32F);
+    glBindImageTexture(0, textures->shadow.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_R32F);
     glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     glFinish();

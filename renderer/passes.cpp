@@ -10,8 +10,8 @@ void setVolumeUniforms(GLuint program, const GpuVolume& volume, const Scene& sce
   set(program, "densityScale", float(scene.densityScale));
   set(program, "volumeEmpty", volume.empty ? 1 : 0);
   set(program, "sceneEpsilon", float(1e-5 * volume.diagonalWorld));
-  glBindTextureUnit(0, volume.density.name());
-  glBindTextureUnit(1, volume.blockMax.name());
+  glBindTextureUnit(0, volume.textures->density.name());
+  glBindTextureUnit(1, volume.textures->blockMax.name());
 }
 
 Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume) {

@@ -3,11 +3,13 @@
 // passes: volume_upload.cpp, light_map.cpp (attenuation and shadow maps), camera_pass.cpp.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "gl.h"
 #include "renderer.h"
 
 namespace haze::pass {
@@ -19,15 +21,45 @@ constexpr int kWarpSegments = 7;  // slices map: shaders/slices.glsl
 constexpr int kKnotLayers = (kWarpSegments + 1) / 4;
 static_assert((kWarpSegments + 1) % 4 == 0, "the knots K_0 .. K_W fill whole RGBA layers");
 // Texture units: density, block maxima, light maps, shadow maps, emission, blackbody colours,
-// slice ranges.
+// slices maps' warp knots.
 constexpr int kLightMapUnit = 2, kShadowMapUnit = 3;  // every light's maps, one array each
 constexpr int kEmissionUnit = 4;
-constexpr int kLightRangeUnit = 6;
-constexpr int kTextureUnits = kLightRangeUnit + 1;
+constexpr int kLightKnotsUnit = 6;
+constexpr int kTextureUnits = kLightKnotsUnit + 1;
 
 struct SolidGpu {
   glm::vec4 a, b, albedo;
 };
+
+}  // namespace haze::pass
+
+namespace haze {
+
+struct VolumeTextures {
+  Texture density;
+  Texture emission;  // empty without an emission grid
+  Texture blockMax;
+};
+
+struct MapTextures {
+  // 2D array, per face: levels, coefficients/4 layers of RGBA16 (shaders/levels.glsl); dct,
+  // RGBA32F (Kstart, Kcut, tau, sigma at Kcut), warp knots, coefficients/4 layers. Slices: a 3D
+  // texture, R16, `coefficients` slices a face (shaders/slices.glsl).
+  Texture attenuation;
+  Texture knots;   // slices only: 2D array, RGBA32F, the warp knots, (W + 1) / 4 layers a face
+  Texture shadow;  // 2D array, R32F, one layer per face; empty without solids
+};
+
+struct Renderer::Programs {
+  std::string defines;
+  Texture blackbody;  // 1D, RGBA32F: blackbodyColor over [kBlackbodyMinKelvin, kBlackbodyMaxKelvin]
+  Program shadow, dual;
+  std::map<ProgramKey, Program> light, afm;
+};
+
+}  // namespace haze
+
+namespace haze::pass {
 
 inline GLint location(GLuint program, const char* name) { return glGetUniformLocation(program, name); }
 inline void set(GLuint p, const char* n, int v) { glProgramUniform1i(p, location(p, n), v); }

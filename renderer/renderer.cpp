@@ -35,17 +35,18 @@ double PassTimes::total() const {
   return sum;
 }
 
-Renderer::Renderer() {
+Renderer::Renderer() : programs_(std::make_unique<Programs>()) {
   GLint units = 0;
   glGetIntegerv(GL_MAX_COMPUTE_TEXTURE_IMAGE_UNITS, &units);
   if (units < kTextureUnits)
     throw Error(ErrorCode::GpuUnavailable, "", "the GL implementation offers " + std::to_string(units) +
                                                    " compute texture units; Haze needs " + std::to_string(kTextureUnits));
-  defines_ = "#define BLOCK " + std::to_string(kBlock) + "\n#define MAX_LIGHTS " + std::to_string(kMaxLights) +
+  std::string& defines = programs_->defines;
+  defines = "#define BLOCK " + std::to_string(kBlock) + "\n#define MAX_LIGHTS " + std::to_string(kMaxLights) +
              "\n#define MAX_SOLIDS " + std::to_string(Limits::kMaxSolids) +
              "\n#define LIGHT_MAP_BINDING " + std::to_string(kLightMapUnit) +
              "\n#define SHADOW_MAP_BINDING " + std::to_string(kShadowMapUnit) +
-             "\n#define LIGHT_RANGE_BINDING " + std::to_string(kLightRangeUnit) +
+             "\n#define LIGHT_KNOTS_BINDING " + std::to_string(kLightKnotsUnit) +
              "\n#define WARP_SEGMENTS " + std::to_string(kWarpSegments) +
              "\n#define EMISSION_BINDING " + std::to_string(kEmissionUnit) +
              "\n#define BLACKBODY_BINDING " + std::to_string(kEmissionUnit + 1) +
@@ -57,15 +58,18 @@ Renderer::Renderer() {
     colours[i] = glm::vec4(glm::vec3(blackbodyColor(kBlackbodyMinKelvin + (kBlackbodyMaxKelvin - kBlackbodyMinKelvin) *
                                                                             double(i) / double(colours.size() - 1))),
                            1.0f);
-  blackbody_ = createTexture(GL_TEXTURE_1D);
-  glTextureStorage1D(blackbody_.name(), 1, GL_RGBA32F, GLsizei(colours.size()));
-  glTextureSubImage1D(blackbody_.name(), 0, 0, GLsizei(colours.size()), GL_RGBA, GL_FLOAT, colours.data());
-  glTextureParameteri(blackbody_.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(blackbody_.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTextureParameteri(blackbody_.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  shadowProgram_ = buildComputeProgram("shadow_map.comp", defines_);
-  dualProgram_ = buildComputeProgram("camera.comp", defines_ + "#define METHOD_DUAL 1\n");
+  Texture& blackbody = programs_->blackbody;
+  blackbody = createTexture(GL_TEXTURE_1D);
+  glTextureStorage1D(blackbody.name(), 1, GL_RGBA32F, GLsizei(colours.size()));
+  glTextureSubImage1D(blackbody.name(), 0, 0, GLsizei(colours.size()), GL_RGBA, GL_FLOAT, colours.data());
+  glTextureParameteri(blackbody.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(blackbody.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(blackbody.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  programs_->shadow = buildComputeProgram("shadow_map.comp", defines);
+  programs_->dual = buildComputeProgram("camera.comp", defines + "#define METHOD_DUAL 1\n");
 }
+
+Renderer::~Renderer() = default;
 
 namespace {
 // The defines that size a map's programs: CHANNELS for levels, COEFFICIENTS for the DCT,
@@ -76,19 +80,20 @@ std::string mapDefines(MapKind kind, int coefficients) {
 }
 }  // namespace
 
-const Program& Renderer::lightProgram(MapKind kind, int coefficients) const {
-  auto [it, added] = lightPrograms_.try_emplace(ProgramKey{kind, coefficients});
+unsigned Renderer::lightProgram(MapKind kind, int coefficients) const {
+  auto [it, added] = programs_->light.try_emplace(ProgramKey{kind, coefficients});
   if (added)
     it->second = buildComputeProgram(kind == MapKind::Dct ? "light_map.comp" : "light_march.comp",
-                                     defines_ + mapDefines(kind, coefficients));
-  return it->second;
+                                     programs_->defines + mapDefines(kind, coefficients));
+  return it->second.name();
 }
 
-const Program& Renderer::afmProgram(MapKind kind, int coefficients) const {
-  auto [it, added] = afmPrograms_.try_emplace(ProgramKey{kind, coefficients});
+unsigned Renderer::afmProgram(MapKind kind, int coefficients) const {
+  auto [it, added] = programs_->afm.try_emplace(ProgramKey{kind, coefficients});
   if (added)
-    it->second = buildComputeProgram("camera.comp", defines_ + "#define METHOD_AFM 1\n" + mapDefines(kind, coefficients));
-  return it->second;
+    it->second =
+        buildComputeProgram("camera.comp", programs_->defines + "#define METHOD_AFM 1\n" + mapDefines(kind, coefficients));
+  return it->second.name();
 }
 
 void Renderer::clearErrors() const {

@@ -1,17 +1,17 @@
 // The AFM renderer: volume upload, per-light attenuation maps, the camera pass, and the
-// dual-ray-marching reference. Needs a current EglContext; knows nothing of HTTP.
+// dual-ray-marching reference. Needs a current EglContext; knows nothing of HTTP. GL-free: the
+// GL objects behind GpuVolume, LightMap and Renderer are defined inside renderer/ (passes.h).
 #pragma once
 
 #include <chrono>
 #include <cstdint>
-#include <map>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
 
-#include "gl.h"
 #include "image.h"
 #include "scene.h"
 #include "volume.h"
@@ -88,11 +88,15 @@ struct RenderTuning {
   bool earlyStop = true;  // stop a view ray once its transmittance falls below 1e-4
 };
 
+// The GL textures of a GpuVolume and of a LightMap (renderer/passes.h), freed with the last
+// copy that holds them, on the thread whose GL context is current.
+struct VolumeTextures;
+struct MapTextures;
+
 // A volume resident on the GPU, in its local frame (world minus `originWorld`).
 struct GpuVolume {
-  Texture density;
-  Texture emission;  // empty without an emission grid
-  Texture blockMax;
+  std::shared_ptr<const VolumeTextures> textures;  // density, emission (if any), block maxima
+  bool emits = false;                              // it holds an emission grid
   glm::ivec3 dims{1};
   glm::ivec3 blocks{1};
   bool empty = true;
@@ -107,12 +111,7 @@ struct GpuVolume {
 // One light's attenuation map (and shadow map when the scene has solids). It depends on the
 // volume, grid, light geometry, density scale, solids and map parameters only: lightMapKey.
 struct LightMap {
-  // 2D array, per face: levels, coefficients/4 layers of RGBA16 (shaders/levels.glsl); dct,
-  // RGBA32F (Kstart, Kcut, tau, sigma at Kcut), warp knots, coefficients/4 layers. Slices: a 3D
-  // texture, R16, `coefficients` slices a face (shaders/slices.glsl).
-  Texture attenuation;
-  Texture knots;         // slices only: 2D array, RGBA32F, the warp knots, (W + 1) / 4 layers a face
-  Texture shadow;        // 2D array, R32F, one layer per face; empty without solids
+  std::shared_ptr<const MapTextures> textures;  // the attenuation map, and the shadow map with solids
   LightGpu projection;   // radiance left zero: it does not change the map
   MapKind kind = MapKind::Slices;
   int coefficientCount = 0;
@@ -139,6 +138,7 @@ MapReport analyseLightMap(const LightMap& map);
 class Renderer {
  public:
   Renderer();  // compiles the programs; a context must be current
+  ~Renderer();
   RenderTuning tuning;
   GpuVolume upload(const Volume& volume) const;
   LightMap buildLightMap(const GpuVolume& volume, const Scene& scene, int index, PassTimes& times) const;
@@ -154,16 +154,15 @@ class Renderer {
   // The light and afm camera programs are compiled per map kind and coefficient count (a
   // compile-time constant, so their loops unroll into registers), on first use.
   using ProgramKey = std::pair<MapKind, int>;
-  const Program& lightProgram(MapKind kind, int coefficients) const;
-  const Program& afmProgram(MapKind kind, int coefficients) const;
-  void buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
-  void buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
-  void buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map) const;
+  // The programs' GL names.
+  unsigned lightProgram(MapKind kind, int coefficients) const;
+  unsigned afmProgram(MapKind kind, int coefficients) const;
+  void buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;
+  void buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;
+  void buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;
 
-  std::string defines_;
-  Texture blackbody_;  // 1D, RGBA32F: blackbodyColor over [kBlackbodyMinKelvin, kBlackbodyMaxKelvin]
-  Program shadowProgram_, dualProgram_;
-  mutable std::map<ProgramKey, Program> lightPrograms_, afmPrograms_;
+  struct Programs;  // passes.h
+  std::unique_ptr<Programs> programs_;
 };
 
 }  // namespace haze

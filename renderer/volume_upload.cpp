@@ -32,6 +32,7 @@ Texture voxelTexture(glm::ivec3 dims, const float* voxels) {
 
 GpuVolume Renderer::upload(const Volume& volume) const {
   GpuVolume gpu;
+  auto textures = std::make_shared<VolumeTextures>();
   std::vector<float> blockMax(1, 0.0f);
   std::vector<float> density(1, 0.0f);
   if (!volume.empty()) {
@@ -75,19 +76,21 @@ GpuVolume Renderer::upload(const Volume& volume) const {
               }
         }
   }
-  gpu.density = voxelTexture(gpu.dims, gpu.empty ? density.data() : volume.density.data());
-  gpu.blockMax = createTexture(GL_TEXTURE_3D);
-  glTextureStorage3D(gpu.blockMax.name(), 1, GL_R32F, gpu.blocks.x, gpu.blocks.y, gpu.blocks.z);
-  glTextureSubImage3D(gpu.blockMax.name(), 0, 0, 0, 0, gpu.blocks.x, gpu.blocks.y, gpu.blocks.z, GL_RED, GL_FLOAT,
+  textures->density = voxelTexture(gpu.dims, gpu.empty ? density.data() : volume.density.data());
+  textures->blockMax = createTexture(GL_TEXTURE_3D);
+  glTextureStorage3D(textures->blockMax.name(), 1, GL_R32F, gpu.blocks.x, gpu.blocks.y, gpu.blocks.z);
+  glTextureSubImage3D(textures->blockMax.name(), 0, 0, 0, 0, gpu.blocks.x, gpu.blocks.y, gpu.blocks.z, GL_RED, GL_FLOAT,
                       blockMax.data());
-  glTextureParameteri(gpu.blockMax.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-  glTextureParameteri(gpu.blockMax.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glTextureParameteri(textures->blockMax.name(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTextureParameteri(textures->blockMax.name(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   gpu.bytes = (std::uint64_t(gpu.dims.x) * gpu.dims.y * gpu.dims.z + blockMax.size()) * sizeof(float);
   if (!gpu.empty && !volume.emission.empty()) {
-    gpu.emission = voxelTexture(gpu.dims, volume.emission.data());
+    textures->emission = voxelTexture(gpu.dims, volume.emission.data());
+    gpu.emits = true;
     gpu.bytes += std::uint64_t(gpu.dims.x) * gpu.dims.y * gpu.dims.z * sizeof(float);
   }
   checkGl("volume upload");
+  gpu.textures = std::move(textures);
   return gpu;
 }
 

@@ -63,7 +63,7 @@ float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
 // Every light's map layers, one light after another (LightData.position.w: its first face).
 #ifdef SLICES
 layout(binding = LIGHT_MAP_BINDING) uniform sampler3D lightMaps;
-layout(binding = LIGHT_RANGE_BINDING) uniform sampler2DArray lightRanges;
+layout(binding = LIGHT_KNOTS_BINDING) uniform sampler2DArray lightKnots;
 #else
 layout(binding = LIGHT_MAP_BINDING) uniform sampler2DArray lightMaps;
 #endif
@@ -76,7 +76,7 @@ float lightOpticalDepth(int i, vec3 x) {
   vec3 uvFace;
   float s, texelWorld;
   if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
-  return min(slicesLookup(lightMaps, lightRanges, uvFace, s, L.map.w), TAU_MAX);
+  return min(slicesLookup(lightMaps, lightKnots, uvFace, s, L.map.w), TAU_MAX);
 }
 #elif defined(CHANNELS)
 // Optical depth from x toward light i, read from its levels map (0 outside it).

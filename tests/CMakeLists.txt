@@ -15,6 +15,10 @@ foreach(suite scene loader analytic afm_vs_dual stability golden leave_out)
   gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+# A compile-time check: the renderer's public headers are GL-free (gl_free_check.cpp).
+add_library(gl_free_check OBJECT gl_free_check.cpp)
+target_link_libraries(gl_free_check PRIVATE haze_renderer haze_options)
+
 # The command-line parser every program uses; no GL.
 add_executable(test_command_line test_command_line.cpp)
 target_link_libraries(test_command_line PRIVATE haze_command_line haze_options GTest::gtest_main)

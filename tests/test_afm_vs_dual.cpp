@@ -58,13 +58,13 @@ TEST_P(AfmAgainstDual, RelativeRmseWithinTolerance) {
 
 INSTANTIATE_TEST_SUITE_P(
     RealVolumes, AfmAgainstDual,
-    testing::Values(RealCase{"ImageEngine_cortex_smoke.vdb", 1.0, LightType::Directional, 0.023},
-                    RealCase{"ImageEngine_cortex_smoke.vdb", 1.0, LightType::Point, 0.025},
+    testing::Values(RealCase{"ImageEngine_cortex_smoke.vdb", 1.0, LightType::Directional, 0.010},
+                    RealCase{"ImageEngine_cortex_smoke.vdb", 1.0, LightType::Point, 0.011},
                     RealCase{"TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb", 20.0,
-                             LightType::Directional, 0.014},
-                    RealCase{"Autodesk_arnold-usd_torus01.vdb", 0.2, LightType::Directional, 0.006},
-                    RealCase{"Autodesk_arnold-usd_torus01.vdb", 0.2, LightType::Point, 0.006},
-                    RealCase{"PixarAnimationStudios_OpenUSD_densityAndHeat.vdb", 2.0, LightType::Point, 0.006}));
+                             LightType::Directional, 0.006},
+                    RealCase{"Autodesk_arnold-usd_torus01.vdb", 0.2, LightType::Directional, 0.0015},
+                    RealCase{"Autodesk_arnold-usd_torus01.vdb", 0.2, LightType::Point, 0.0015},
+                    RealCase{"PixarAnimationStudios_OpenUSD_densityAndHeat.vdb", 2.0, LightType::Point, 0.001}));
 
 }  // namespace
 }  // namespace haze::test

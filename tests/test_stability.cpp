@@ -63,9 +63,9 @@ TEST(Stability, VeryDenseMedium) {
   scene.densityScale = 1e4;
   // Only the lit skin of the cube scatters, far thinner than a step: the coarse light march
   // and the map's cut each approximate it differently, so only the check against the
-  // reference applies. The levels map is 1.5x as far from it as dual here (docs/STABILITY.md:
-  // 1.01 against dual's 0.66; the DCT, 0.45): its knots crowd into the skin, but the view
-  // step across the skin sees the light's tau only at its ends.
+  // reference applies. The slices map is 1.4x as far from it as dual here (docs/STABILITY.md:
+  // 0.94 against dual's 0.66; levels 1.01, the DCT 0.45): its knots crowd into the skin, but
+  // the view step across the skin sees the light's tau only at its ends.
   checkBoth(cube(16, 1.0 / 16), scene, "dense", true, 1.6);
   scene.quality.map = MapKind::Dct;
   checkBoth(cube(16, 1.0 / 16), scene, "dense-dct");
