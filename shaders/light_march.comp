@@ -182,18 +182,27 @@ void main() {
   const float STIFF_STEP = 0.25;
   const int SUBSTEPS = 16;
   kend = kin;
+  // Passes after the first start at the step holding Kstart, in the state the first pass had
+  // there, so they march the same substeps without the empty stretch before the medium.
+  // llvmpipe ends an invocation's loops after 65535 iterations in all (and a loop entered
+  // counts even when its body does not run): one loop iteration per substep, record's loops
+  // entered only when they record, and at most this many extra substeps a pass keep every pass
+  // within it at 4096 light steps.
+  int firstStep = 0, budgetAtFirst = 4096 / PASSES;
+  float blockAtFirst = blockMaxSigma(ov + kin * dv);
   for (int pass = 0; pass < PASSES; ++pass) {
     float tauBefore = 0.0;
     bool done = false;
-    // llvmpipe ends an invocation's loops after 65535 iterations in all (and a loop entered
-    // counts even when its body does not run): one loop iteration per substep, record's loops
-    // entered only when they record, and at most this many extra substeps a pass keep every
-    // pass within it at 4096 light steps.
-    int substepBudget = 4096 / PASSES;
-    float blockAtStart = blockMaxSigma(ov + kin * dv), coarse = 0.0, subDt = dt;
+    int substepBudget = budgetAtFirst;
+    float blockAtStart = blockAtFirst, coarse = 0.0, subDt = dt;
     int parts = 1;
-    for (int m = 0, n = 0; m < lightSteps && !done; n = n + 1 == parts ? 0 : n + 1, m += n == 0 ? 1 : 0) {
+    for (int m = firstStep, n = 0; m < lightSteps && !done; n = n + 1 == parts ? 0 : n + 1, m += n == 0 ? 1 : 0) {
       if (n == 0) {
+        if (kstart < 0.0) {  // first pass, before the medium: where the later passes start
+          firstStep = m;
+          budgetAtFirst = substepBudget;
+          blockAtFirst = blockAtStart;
+        }
         coarse = sigmaAtVoxel(ov + (kin + (float(m) + 0.5) * dt) * dv) * dt;
         // Stiff: the blocks at either end of the step could extinguish the light within it
         // (the midpoint alone can miss a dense front in the step's far half).
