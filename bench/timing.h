@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "image_metrics.h"
 #include "renderer.h"
 
 namespace haze::bench {

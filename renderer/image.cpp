@@ -15,15 +15,17 @@
 #include <fstream>
 
 #include "error.h"
+#include "scene.h"
 
 namespace haze {
-namespace {
 
-unsigned char toSrgb8(float linear) {
+unsigned char srgb8(float linear) {
   float c = std::clamp(linear, 0.0f, 1.0f);
   float s = c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
   return static_cast<unsigned char>(std::lround(s * 255.0f));
 }
+
+namespace {
 
 // An in-memory OpenEXR output stream.
 class MemoryStream : public Imf::OStream {
@@ -51,7 +53,7 @@ std::vector<unsigned char> encodePng(const Image& image, double exposure, bool t
   for (std::size_t i = 0; i < pixels.size() / 4; ++i) {
     float alpha = image.rgba[i * 4 + 3];
     float unpremultiply = transparent ? (alpha > 0 ? 1.0f / alpha : 0.0f) : 1.0f;
-    for (int c = 0; c < 3; ++c) pixels[i * 4 + c] = toSrgb8(image.rgba[i * 4 + c] * unpremultiply * scale);
+    for (int c = 0; c < 3; ++c) pixels[i * 4 + c] = srgb8(image.rgba[i * 4 + c] * unpremultiply * scale);
     pixels[i * 4 + 3] = transparent ? static_cast<unsigned char>(std::lround(std::clamp(alpha, 0.0f, 1.0f) * 255)) : 255;
   }
   png_image png{};
@@ -108,52 +110,14 @@ Image decodeExr(const std::filesystem::path& path) {
   return image;
 }
 
-double relativeRmse(const Image& actual, const Image& reference) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < actual.rgba.size(); ++i) {
-    if (i % 4 == 3) continue;
-    double d = double(actual.rgba[i]) - reference.rgba[i];
-    num += d * d;
-    den += double(reference.rgba[i]) * reference.rgba[i];
-  }
-  return den > 0 ? std::sqrt(num / den) : std::sqrt(num);
-}
-
-double maxAbsDifference(const Image& actual, const Image& reference) {
-  double worst = 0;
-  for (std::size_t i = 0; i < actual.rgba.size(); ++i)
-    worst = std::max(worst, std::abs(double(actual.rgba[i]) - reference.rgba[i]));
-  return worst;
-}
-
-double psnr8bit(const Image& actual, const Image& reference, double exposure) {
-  const float scale = static_cast<float>(std::exp2(exposure));
-  double squared = 0;
-  std::size_t count = 0;
-  for (std::size_t i = 0; i < actual.rgba.size(); ++i) {
-    if (i % 4 == 3) continue;
-    double d = double(toSrgb8(actual.rgba[i] * scale)) - toSrgb8(reference.rgba[i] * scale);
-    squared += d * d;
-    ++count;
-  }
-  double mse = squared / double(std::max<std::size_t>(count, 1));
-  return mse > 0 ? 10 * std::log10(255.0 * 255.0 / mse) : INFINITY;
+std::vector<unsigned char> encodeImage(const Image& image, const Output& output) {
+  return output.format == "png" ? encodePng(image, output.exposure, output.transparent) : encodeExr(image, output.half);
 }
 
 void writeFile(const std::filesystem::path& file, const std::vector<unsigned char>& bytes) {
   std::ofstream out(file, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
   if (!out) throw Error(ErrorCode::NotFound, file.string(), "cannot write the file");
-}
-
-int invalidPixels(const Image& image) {
-  int bad = 0;
-  for (std::size_t i = 0; i < image.rgba.size(); i += 4) {
-    bool ok = image.rgba[i + 3] <= 1;
-    for (int c = 0; c < 4; ++c) ok = ok && std::isfinite(image.rgba[i + c]) && image.rgba[i + c] >= 0;
-    bad += ok ? 0 : 1;
-  }
-  return bad;
 }
 
 }  // namespace haze

@@ -1,4 +1,5 @@
-// Linear RGBA float images and their PNG (8-bit sRGB) and EXR (linear) files.
+// Linear RGBA float images and their PNG (8-bit sRGB) and EXR (linear) files. Comparing
+// images (the error figures of tests and benchmarks): image_metrics.h.
 #pragma once
 
 #include <filesystem>
@@ -6,6 +7,8 @@
 #include <vector>
 
 namespace haze {
+
+struct Output;  // scene.h
 
 struct Image {
   int width = 0, height = 0;
@@ -19,16 +22,11 @@ std::vector<unsigned char> encodePng(const Image& image, double exposure, bool t
 // EXR: linear premultiplied RGBA, 32-bit or half floats.
 std::vector<unsigned char> encodeExr(const Image& image, bool half);
 Image decodeExr(const std::filesystem::path& file);
+// The file `output` asks for: PNG (sRGB, exposure, straight alpha when transparent) or EXR.
+std::vector<unsigned char> encodeImage(const Image& image, const Output& output);
 
-// sqrt(sum of squared RGB differences / sum of squared reference RGB): the error figure of the
-// tests and benchmarks.
-double relativeRmse(const Image& actual, const Image& reference);
-double maxAbsDifference(const Image& actual, const Image& reference);  // over RGBA
-// PSNR in dB of the 8-bit sRGB images (RGB, exposure applied) that PNG output would hold;
-// infinite when they are identical.
-double psnr8bit(const Image& actual, const Image& reference, double exposure);
-// Pixels that break the renderer's contract: a channel not finite or negative, or alpha above 1.
-int invalidPixels(const Image& image);
+// The 8-bit sRGB code of a linear value clamped to [0, 1], as PNG output stores it.
+unsigned char srgb8(float linear);
 
 void writeFile(const std::filesystem::path& file, const std::vector<unsigned char>& bytes);
 

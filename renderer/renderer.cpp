@@ -25,10 +25,6 @@ std::string glslFloat(double value) {
 
 using namespace pass;
 
-std::vector<unsigned char> encodeImage(const Image& image, const Output& output) {
-  return output.format == "png" ? encodePng(image, output.exposure, output.transparent) : encodeExr(image, output.half);
-}
-
 double PassTimes::total() const {
   double sum = 0;
   for (const auto& [name, ms] : ms) sum += ms;

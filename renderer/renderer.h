@@ -48,9 +48,6 @@ class Stopwatch {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
-// The image file `output` asks for: PNG (sRGB, exposure, straight alpha when transparent) or EXR.
-std::vector<unsigned char> encodeImage(const Image& image, const Output& output);
-
 // Mirror of LightData in shaders/common.glsl (a std140 uniform block).
 struct LightGpu {
   glm::vec4 radiance;

@@ -2,7 +2,7 @@
 // renderer must not bring GL in (issue 16). GL stays inside renderer/ (gl.h, passes.h).
 #include "egl_context.h"
 #include "error.h"
-#include "image.h"
+#include "image_metrics.h"
 #include "renderer.h"
 #include "scene.h"
 #include "volume.h"

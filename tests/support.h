@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "egl_context.h"
+#include "image_metrics.h"
 #include "renderer.h"
 
 namespace haze::test {

@@ -12,6 +12,7 @@
 #include "command_line.h"
 #include "egl_context.h"
 #include "error.h"
+#include "image_metrics.h"
 #include "renderer.h"
 
 int main(int argc, char** argv) {
