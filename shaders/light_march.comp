@@ -184,10 +184,10 @@ void main() {
   kend = kin;
   // Passes after the first start at the step holding Kstart, in the state the first pass had
   // there, so they march the same substeps without the empty stretch before the medium.
-  // llvmpipe ends an invocation's loops after 65535 iterations in all (and a loop entered
-  // counts even when its body does not run): one loop iteration per substep, record's loops
-  // entered only when they record, and at most this many extra substeps a pass keep every pass
-  // within it at 4096 light steps.
+  // llvmpipe ends an invocation's loops after 65535 iterations in all: one loop iteration per
+  // substep, record's loops entered only when they record, and at most this many extra
+  // substeps a pass keep every pass within it at 4096 light steps (a loop over steps with an
+  // inner loop over substeps did not: docs/RENDERING.md, "Chunked dispatches").
   int firstStep = 0, budgetAtFirst = 4096 / PASSES;
   float blockAtFirst = blockMaxSigma(ov + kin * dv);
   for (int pass = 0; pass < PASSES; ++pass) {
