@@ -14,6 +14,18 @@
 
 #include "error.h"
 
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
 namespace haze {
 namespace {
 
@@ -48,7 +60,9 @@ nlohmann::json inspectVolume(const std::filesystem::path& inspector, const std::
     const rlimit memory{rlim_t(limits.addressSpaceBytes), rlim_t(limits.addressSpaceBytes)};
     const rlimit noCore{0, 0};
     ::setrlimit(RLIMIT_CPU, &cpu);
-    ::setrlimit(RLIMIT_AS, &memory);
+    // AddressSanitizer reserves terabytes of shadow address space at start, which no address
+    // limit allows: a sanitizer build keeps the CPU and wall-clock limits only.
+    if (!kAddressSanitizer) ::setrlimit(RLIMIT_AS, &memory);
     ::setrlimit(RLIMIT_CORE, &noCore);
     const char* argv[] = {inspector.c_str(), file.c_str(), nullptr};
     ::execv(argv[0], const_cast<char* const*>(argv));
