@@ -7,6 +7,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "error.h"
 #include "support.h"
 
 namespace haze::test {
@@ -106,6 +107,29 @@ TEST(Stability, PointLightAndCameraInsideTheVolume) {
   // The light exactly at the camera.
   scene.lights = {pointLight(camera.position, 0.2)};
   EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "light-at-camera"), 0.1);
+}
+
+// Eight point lights inside the volume: eight cube maps. With 64 slices they need 8 x 6 x 64
+// layers of one 3D texture, more than llvmpipe's 2048: the render is refused as a scene error
+// naming `lights` and saying what to change, never a GPU failure; with the levels map it
+// renders. A GPU with larger 3D textures renders both. (16-texel maps keep the test quick.)
+TEST(Stability, ManyCubeMappedLightsAreRefusedClearlyOrRendered) {
+  Scene scene = smallScene();
+  scene.quality.mapSize = 16;
+  scene.quality.coefficients = Limits::kMaxCoefficients;
+  scene.lights.clear();
+  for (int i = 0; i < Limits::kMaxLights; ++i)
+    scene.lights.push_back(pointLight(glm::dvec3(0.3 + 0.05 * i, 0.45, 0.5), 0.05));
+  try {
+    EXPECT_EQ(invalidPixels(renderFile(cube(16, 1.0 / 16), scene)), 0);
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidScene) << e.what();
+    EXPECT_EQ(e.subject(), "lights") << e.what();
+    EXPECT_NE(std::string(e.what()).find("quality.map \"levels\""), std::string::npos) << e.what();
+    renderer().clearErrors();
+  }
+  scene.quality.map = MapKind::Levels;
+  EXPECT_EQ(invalidPixels(renderFile(cube(16, 1.0 / 16), scene)), 0);
 }
 
 TEST(Stability, OneVoxelGrid) {
