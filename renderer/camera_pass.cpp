@@ -36,12 +36,7 @@ Texture bindStacked(GLuint unit, const std::vector<const Texture*>& parts, GLenu
   }
   GLint maxLayers = 0;
   glGetIntegerv(target == GL_TEXTURE_3D ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
-  if (total > maxLayers)
-    throw Error(ErrorCode::InvalidScene, "lights",
-                "their maps need " + std::to_string(total) + " texture layers in one render and this GPU offers " +
-                    std::to_string(maxLayers) +
-                    " (a light inside or around the volume has a cube map of 6 faces, each of "
-                    "quality.coefficients slices): use fewer such lights, fewer coefficients, or quality.map \"levels\"");
+  if (total > maxLayers) throw tooManyMapLayers(total, maxLayers);  // checkMapsFit refuses it sooner
   Texture stacked = createTexture(target);
   glTextureStorage3D(stacked.name(), 1, GLenum(format), width, height, total);
   for (GLenum parameter :

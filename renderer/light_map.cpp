@@ -301,6 +301,22 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
   map.bytes = std::uint64_t(size) * size * layers * 16;
 }
 
+void Renderer::checkMapsFit(const GpuVolume& volume, const Scene& scene) const {
+  if (scene.method != Method::Afm) return;
+  const MapKind kind = scene.quality.map;
+  const int c = scene.quality.coefficients;
+  const long perFace = kind == MapKind::Slices ? c : kind == MapKind::Levels ? c / 4 : 2 + c / 4;
+  long total = 0;
+  for (const Light& light : scene.lights) {
+    LightGpu g = lightBasics(light, volume);
+    fitProjection(g, light, volume, scene);
+    total += long(g.params.y) * perFace;
+  }
+  GLint most = 0;
+  glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
+  if (total > most) throw tooManyMapLayers(total, most);
+}
+
 LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, int index, PassTimes& times) const {
   const Light& light = scene.lights.at(index);
   LightMap map;

@@ -9,6 +9,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
+#include "error.h"
 #include "gl.h"
 #include "renderer.h"
 
@@ -78,6 +79,9 @@ Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume);
 
 // The light's own parameters in the local frame; the map projection is filled by fitProjection.
 LightGpu lightBasics(const Light& light, const GpuVolume& volume);
+
+// The error for maps whose stacked layers (`total`) exceed what the GPU offers (`most`).
+Error tooManyMapLayers(long total, long most);
 
 // Lights and solids are uniform blocks, not storage buffers: every invocation reads the same
 // light, and llvmpipe reads uniform blocks as scalars instead of per-lane gathers.

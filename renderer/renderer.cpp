@@ -98,6 +98,7 @@ void Renderer::clearErrors() const {
 }
 
 Image Renderer::renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times) const {
+  checkMapsFit(volume, scene);
   std::vector<LightMap> maps;
   std::vector<const LightMap*> pointers;
   if (scene.method == Method::Afm) {

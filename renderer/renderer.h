@@ -144,6 +144,10 @@ class Renderer {
                PassTimes& times) const;
   // Builds whatever maps the method needs, then renders.
   Image renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times) const;
+  // Throws Error(InvalidScene, "lights") when the scene's maps cannot all be bound in one
+  // render on this GPU (the camera pass stacks every light's map layers in one texture), so a
+  // caller can refuse before building any map.
+  void checkMapsFit(const GpuVolume& volume, const Scene& scene) const;
   // After a call that threw: drops the GL errors it left, so the next call starts clean.
   void clearErrors() const;
 

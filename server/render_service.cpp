@@ -118,6 +118,7 @@ RenderResult RenderService::render(const Scene& scene) {
   const GpuVolume& volume = residentVolume(scene, result.times);
   std::vector<const LightMap*> maps;
   result.afmCacheHit = true;
+  renderer_->checkMapsFit(volume, scene);
   if (scene.method == Method::Afm) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
       const std::string key = lightMapKey(scene.volume, scene, int(i));

@@ -120,12 +120,14 @@ TEST(Stability, ManyCubeMappedLightsAreRefusedClearlyOrRendered) {
   scene.lights.clear();
   for (int i = 0; i < Limits::kMaxLights; ++i)
     scene.lights.push_back(pointLight(glm::dvec3(0.3 + 0.05 * i, 0.45, 0.5), 0.05));
+  PassTimes times;
   try {
-    EXPECT_EQ(invalidPixels(renderFile(cube(16, 1.0 / 16), scene)), 0);
+    EXPECT_EQ(invalidPixels(renderFile(cube(16, 1.0 / 16), scene, &times)), 0);
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::InvalidScene) << e.what();
     EXPECT_EQ(e.subject(), "lights") << e.what();
     EXPECT_NE(std::string(e.what()).find("quality.map \"levels\""), std::string::npos) << e.what();
+    for (const auto& [pass, ms] : times.ms) EXPECT_EQ(pass.rfind("light_map", 0), std::string::npos) << "refused after building maps";
     renderer().clearErrors();
   }
   scene.quality.map = MapKind::Levels;
