@@ -24,6 +24,23 @@ glm::dmat3 frameAlong(glm::dvec3 axis) {
   return glm::transpose(glm::dmat3(x, y, axis));  // lightFromLocal rotation
 }
 
+// Linear filtering, clamped at the edges: the camera pass blends neighbouring texels (and slices).
+void filterLinearClamped(const Texture& texture) {
+  for (GLenum p : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER}) glTextureParameteri(texture.name(), p, GL_LINEAR);
+  for (GLenum p : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+    glTextureParameteri(texture.name(), p, GL_CLAMP_TO_EDGE);
+}
+
+// shaders/light_march.comp's two dispatches: the march of every texel, then the fill of the
+// texels whose ray misses the medium (it reads its neighbours' results).
+void marchAndFill(GLuint program, int size, int faces) {
+  for (int fill = 0; fill < 2; ++fill) {
+    set(program, "fillPass", fill);
+    glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
+    glMemoryBarrier(fill == 0 ? GL_SHADER_IMAGE_ACCESS_BARRIER_BIT : GL_TEXTURE_FETCH_BARRIER_BIT);
+  }
+}
+
 // Fits the light's map to the medium box and the finite solids.
 void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, const Scene& scene) {
   std::vector<glm::dvec3> points = volume.cornersLocal;
@@ -161,7 +178,7 @@ MapReport analyseLightMap(const LightMap& map) {
   if (map.kind == MapKind::Slices) return analyseSlices(map);
   const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
   const bool levels = map.kind == MapKind::Levels;
-  const int perFace = (levels ? 0 : 2) + map.coefficientCount / 4;
+  const int perFace = mapLayersPerFace(map.kind, map.coefficientCount);
   const std::size_t layerFloats = std::size_t(size) * size * 4;
   std::vector<float> data(layerFloats * faces * perFace);
   glGetTextureImage(map.textures->attenuation.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(data.size() * sizeof(float)), data.data());
@@ -227,24 +244,17 @@ MapReport analyseLightMap(const LightMap& map) {
 // Levels (shaders/light_march.comp): the march, then the fill of empty texels' knots.
 void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
   const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
-  const int layers = faces * scene.quality.coefficients / 4;
+  const int layers = faces * mapLayersPerFace(MapKind::Levels, scene.quality.coefficients);
   textures.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(textures.attenuation.name(), 1, GL_RGBA16, size, size, layers);
-  glTextureParameteri(textures.attenuation.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(textures.attenuation.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTextureParameteri(textures.attenuation.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(textures.attenuation.name(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  filterLinearClamped(textures.attenuation);
   GLuint program = lightProgram(MapKind::Levels, scene.quality.coefficients);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
   set(program, "lightSteps", scene.quality.lightSteps);
   glBindImageTexture(0, textures.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA16);
-  for (int fill = 0; fill < 2; ++fill) {
-    set(program, "fillPass", fill);
-    glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
-    glMemoryBarrier(fill == 0 ? GL_SHADER_IMAGE_ACCESS_BARRIER_BIT : GL_TEXTURE_FETCH_BARRIER_BIT);
-  }
+  marchAndFill(program, size, faces);
   map.bytes = std::uint64_t(size) * size * layers * 8;
 }
 
@@ -253,17 +263,12 @@ void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap
 void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
   const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
   const int slices = scene.quality.coefficients;
-  auto linear = [](const Texture& t) {
-    for (GLenum p : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER}) glTextureParameteri(t.name(), p, GL_LINEAR);
-    for (GLenum p : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-      glTextureParameteri(t.name(), p, GL_CLAMP_TO_EDGE);
-  };
   textures.attenuation = createTexture(GL_TEXTURE_3D);
-  glTextureStorage3D(textures.attenuation.name(), 1, GL_R16, size, size, faces * slices);
-  linear(textures.attenuation);
+  glTextureStorage3D(textures.attenuation.name(), 1, GL_R16, size, size, faces * mapLayersPerFace(MapKind::Slices, slices));
+  filterLinearClamped(textures.attenuation);
   textures.knots = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(textures.knots.name(), 1, GL_RGBA32F, size, size, kKnotLayers * faces);
-  linear(textures.knots);
+  filterLinearClamped(textures.knots);
   GLuint program = lightProgram(MapKind::Slices, slices);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
@@ -271,18 +276,14 @@ void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap
   set(program, "lightSteps", scene.quality.lightSteps);
   glBindImageTexture(0, textures.knots.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA32F);
   glBindImageTexture(1, textures.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_R16);
-  for (int fill = 0; fill < 2; ++fill) {
-    set(program, "fillPass", fill);
-    glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
-    glMemoryBarrier(fill == 0 ? GL_SHADER_IMAGE_ACCESS_BARRIER_BIT : GL_TEXTURE_FETCH_BARRIER_BIT);
-  }
+  marchAndFill(program, size, faces);
   map.bytes = std::uint64_t(size) * size * faces * (2 * slices + 16 * kKnotLayers);
 }
 
 // The seed's DCT (shaders/light_map.comp) with tuning.map's variant.
 void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
   const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
-  const int layers = faces * (2 + scene.quality.coefficients / 4);
+  const int layers = faces * mapLayersPerFace(MapKind::Dct, scene.quality.coefficients);
   textures.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(textures.attenuation.name(), 1, GL_RGBA32F, size, size, layers);
   GLuint program = lightProgram(MapKind::Dct, scene.quality.coefficients);
@@ -304,8 +305,7 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
 void Renderer::checkMapsFit(const GpuVolume& volume, const Scene& scene) const {
   if (scene.method != Method::Afm) return;
   const MapKind kind = scene.quality.map;
-  const int c = scene.quality.coefficients;
-  const long perFace = kind == MapKind::Slices ? c : kind == MapKind::Levels ? c / 4 : 2 + c / 4;
+  const long perFace = mapLayersPerFace(kind, scene.quality.coefficients);
   long total = 0;
   for (const Light& light : scene.lights) {
     LightGpu g = lightBasics(light, volume);

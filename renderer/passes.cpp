@@ -38,6 +38,10 @@ LightGpu lightBasics(const Light& light, const GpuVolume& volume) {
   return g;
 }
 
+int mapLayersPerFace(MapKind kind, int coefficients) {
+  return kind == MapKind::Slices ? coefficients : kind == MapKind::Levels ? coefficients / 4 : 2 + coefficients / 4;
+}
+
 Error tooManyMapLayers(long total, long most) {
   return Error(ErrorCode::InvalidScene, "lights",
                "their maps need " + std::to_string(total) + " texture layers in one render and this GPU offers " +

@@ -80,6 +80,10 @@ Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume);
 // The light's own parameters in the local frame; the map projection is filled by fitProjection.
 LightGpu lightBasics(const Light& light, const GpuVolume& volume);
 
+// Layers a map of `kind` stacks per face: the DCT's range, warp and coefficients/4 (RGBA32F),
+// levels' coefficients/4 (RGBA16), or the slices' 3D depth (one R16 slice a value).
+int mapLayersPerFace(MapKind kind, int coefficients);
+
 // The error for maps whose stacked layers (`total`) exceed what the GPU offers (`most`).
 Error tooManyMapLayers(long total, long most);
 

@@ -69,23 +69,18 @@ layout(binding = LIGHT_MAP_BINDING) uniform sampler2DArray lightMaps;
 #endif
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps;
 
-#if defined(SLICES)
-// Optical depth from x toward light i, read from its slices map (0 outside it).
+#if defined(SLICES) || defined(CHANNELS)
+// Optical depth from x toward light i, read from its slices or levels map (0 outside it).
 float lightOpticalDepth(int i, vec3 x) {
   LightData L = lights[i];
   vec3 uvFace;
   float s, texelWorld;
   if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
+#ifdef SLICES
   return min(slicesLookup(lightMaps, lightKnots, uvFace, s, L.map.w), TAU_MAX);
-}
-#elif defined(CHANNELS)
-// Optical depth from x toward light i, read from its levels map (0 outside it).
-float lightOpticalDepth(int i, vec3 x) {
-  LightData L = lights[i];
-  vec3 uvFace;
-  float s, texelWorld;
-  if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
+#else
   return min(levelsLookup(lightMaps, uvFace, s, L.map.w), TAU_MAX);
+#endif
 }
 #else
 
