@@ -44,12 +44,12 @@ Volume proceduralCube(int n, double h, const std::function<float(glm::ivec3)>& v
   v.indexMin = glm::ivec3(-1);
   v.dims = glm::ivec3(n + 2);
   v.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
-  v.density.assign(std::size_t(v.dims.x) * v.dims.y * v.dims.z, 0.0f);
+  v.density = BrickGrid(v.dims);
   for (int z = 0; z < n; ++z)
     for (int y = 0; y < n; ++y)
       for (int x = 0; x < n; ++x) {
         float d = value({x, y, z});
-        v.density[(std::size_t(z + 1) * v.dims.y + y + 1) * v.dims.x + x + 1] = d;
+        if (d != 0) v.density.ref({x + 1, y + 1, z + 1}) = d;
         v.maxDensity = std::max(v.maxDensity, d);
         ++v.activeVoxels;
       }

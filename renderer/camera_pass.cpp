@@ -90,7 +90,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const int width = scene.output.width, height = scene.output.height;
   Texture target = createTexture(GL_TEXTURE_2D);
   glTextureStorage2D(target.name(), 1, GL_RGBA32F, width, height);
-  GLuint program = afm ? afmProgram(scene.quality.map, scene.quality.coefficients) : programs_->dual.name();
+  GLuint program = cameraProgram(volume, scene);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   // One array of every light's map layers (and one of shadow layers): a dynamically indexed
@@ -124,7 +124,6 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "transparent", scene.output.transparent ? 1 : 0);
   set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
   set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
-  set(program, "blockCount", volume.blocks);
   set(program, "skipEmpty", tuning.skipEmpty ? 1 : 0);
   set(program, "earlyStop", tuning.earlyStop ? 1 : 0);
   // Emission: only where the scene asks for it and the volume carries the grid.

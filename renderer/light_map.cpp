@@ -248,7 +248,7 @@ void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap
   textures.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(textures.attenuation.name(), 1, GL_RGBA16, size, size, layers);
   filterLinearClamped(textures.attenuation);
-  GLuint program = lightProgram(MapKind::Levels, scene.quality.coefficients);
+  GLuint program = lightProgram(volume, MapKind::Levels, scene.quality.coefficients);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
@@ -269,7 +269,7 @@ void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap
   textures.knots = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(textures.knots.name(), 1, GL_RGBA32F, size, size, kKnotLayers * faces);
   filterLinearClamped(textures.knots);
-  GLuint program = lightProgram(MapKind::Slices, slices);
+  GLuint program = lightProgram(volume, MapKind::Slices, slices);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);
@@ -286,7 +286,7 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
   const int layers = faces * mapLayersPerFace(MapKind::Dct, scene.quality.coefficients);
   textures.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(textures.attenuation.name(), 1, GL_RGBA32F, size, size, layers);
-  GLuint program = lightProgram(MapKind::Dct, scene.quality.coefficients);
+  GLuint program = lightProgram(volume, MapKind::Dct, scene.quality.coefficients);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
   set(program, "lightIndex", 0);

@@ -10,8 +10,10 @@ void setVolumeUniforms(GLuint program, const GpuVolume& volume, const Scene& sce
   set(program, "densityScale", float(scene.densityScale));
   set(program, "volumeEmpty", volume.empty ? 1 : 0);
   set(program, "sceneEpsilon", float(1e-5 * volume.diagonalWorld));
+  set(program, "blockCount", volume.blocks);
+  set(program, "atlasTexel", volume.atlasTexel);
   glBindTextureUnit(0, volume.textures->density.name());
-  glBindTextureUnit(1, volume.textures->blockMax.name());
+  glBindTextureUnit(1, volume.textures->blockTable.name());
 }
 
 Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume) {

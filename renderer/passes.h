@@ -21,7 +21,7 @@ constexpr int kBlock = 8;  // empty-space block edge, in voxels
 constexpr int kWarpSegments = 7;  // slices map: shaders/slices.glsl
 constexpr int kKnotLayers = (kWarpSegments + 1) / 4;
 static_assert((kWarpSegments + 1) % 4 == 0, "the knots K_0 .. K_W fill whole RGBA layers");
-// Texture units: density, block maxima, light maps, shadow maps, emission, blackbody colours,
+// Texture units: density, block table, light maps, shadow maps, emission, blackbody colours,
 // slices maps' warp knots.
 constexpr int kLightMapUnit = 2, kShadowMapUnit = 3;  // every light's maps, one array each
 constexpr int kEmissionUnit = 4;
@@ -37,9 +37,10 @@ struct SolidGpu {
 namespace haze {
 
 struct VolumeTextures {
-  Texture density;
-  Texture emission;  // empty without an emission grid
-  Texture blockMax;
+  Texture density;   // dense: the box's voxels; sparse: the brick atlas
+  Texture emission;  // the same layout; empty without an emission grid
+  Buffer blockTableData;
+  Texture blockTable;  // texture buffer, RG32UI per block: max density bits, packed atlas position
 };
 
 struct MapTextures {
@@ -54,8 +55,8 @@ struct MapTextures {
 struct Renderer::Programs {
   std::string defines;
   Texture blackbody;  // 1D, RGBA32F: blackbodyColor over [kBlackbodyMinKelvin, kBlackbodyMaxKelvin]
-  Program shadow, dual;
-  std::map<ProgramKey, Program> light, afm;
+  Program shadow;
+  std::map<std::string, Program> compiled;  // by file and defines (Renderer::program)
 };
 
 }  // namespace haze

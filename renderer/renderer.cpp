@@ -62,7 +62,6 @@ Renderer::Renderer() : programs_(std::make_unique<Programs>()) {
   glTextureParameteri(blackbody.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   glTextureParameteri(blackbody.name(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   programs_->shadow = buildComputeProgram("shadow_map.comp", defines);
-  programs_->dual = buildComputeProgram("camera.comp", defines + "#define METHOD_DUAL 1\n");
 }
 
 Renderer::~Renderer() = default;
@@ -74,22 +73,24 @@ std::string mapDefines(MapKind kind, int coefficients) {
   const char* name = kind == MapKind::Levels ? "CHANNELS" : kind == MapKind::Dct ? "COEFFICIENTS" : "SLICES";
   return std::string("#define ") + name + " " + std::to_string(coefficients) + "\n";
 }
+std::string layoutDefines(const GpuVolume& volume) { return volume.sparse ? "#define SPARSE 1\n" : ""; }
 }  // namespace
 
-unsigned Renderer::lightProgram(MapKind kind, int coefficients) const {
-  auto [it, added] = programs_->light.try_emplace(ProgramKey{kind, coefficients});
-  if (added)
-    it->second = buildComputeProgram(kind == MapKind::Dct ? "light_map.comp" : "light_march.comp",
-                                     programs_->defines + mapDefines(kind, coefficients));
+unsigned Renderer::program(const char* file, const std::string& defines) const {
+  auto [it, added] = programs_->compiled.try_emplace(std::string(file) + "\n" + defines);
+  if (added) it->second = buildComputeProgram(file, programs_->defines + defines);
   return it->second.name();
 }
 
-unsigned Renderer::afmProgram(MapKind kind, int coefficients) const {
-  auto [it, added] = programs_->afm.try_emplace(ProgramKey{kind, coefficients});
-  if (added)
-    it->second =
-        buildComputeProgram("camera.comp", programs_->defines + "#define METHOD_AFM 1\n" + mapDefines(kind, coefficients));
-  return it->second.name();
+unsigned Renderer::lightProgram(const GpuVolume& volume, MapKind kind, int coefficients) const {
+  return program(kind == MapKind::Dct ? "light_map.comp" : "light_march.comp",
+                 layoutDefines(volume) + mapDefines(kind, coefficients));
+}
+
+unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) const {
+  return program("camera.comp", layoutDefines(volume) + (scene.method == Method::Afm
+                                                             ? "#define METHOD_AFM 1\n" + mapDefines(scene.quality.map, scene.quality.coefficients)
+                                                             : std::string("#define METHOD_DUAL 1\n")));
 }
 
 void Renderer::clearErrors() const {

@@ -79,8 +79,15 @@ struct MapVariant {
 
 // What the renderer may leave out. Haze renders with the defaults; benchmarks and the
 // stability study switch parts off to measure what they save or cost.
+// How a volume's voxels lie on the GPU: one dense 3D texture, or an atlas of the occupied 8^3
+// blocks' bricks with the block table as its index (docs/RENDERING.md, "Volume layout").
+enum class VolumeLayout { Auto, Dense, Sparse };
+// Auto takes the dense layout when the box fits the GPU's 3D textures in this many bytes.
+inline constexpr std::uint64_t kDenseLayoutMaxBytes = 256ull << 20;
+
 struct RenderTuning {
   MapVariant map;
+  VolumeLayout layout = VolumeLayout::Auto;
   bool skipEmpty = true;  // jump over empty blocks of the max-density grid
   bool earlyStop = true;  // stop a view ray once its transmittance falls below 1e-4
 };
@@ -92,10 +99,14 @@ struct MapTextures;
 
 // A volume resident on the GPU, in its local frame (world minus `originWorld`).
 struct GpuVolume {
-  std::shared_ptr<const VolumeTextures> textures;  // density, emission (if any), block maxima
+  std::shared_ptr<const VolumeTextures> textures;  // density, emission (if any), block table
   bool emits = false;                              // it holds an emission grid
+  bool sparse = false;                             // VolumeLayout::Sparse
+  int level = 0;                                   // the Volume's level of detail
   glm::ivec3 dims{1};
   glm::ivec3 blocks{1};
+  std::uint64_t bricks = 0;                        // sparse: atlas bricks stored
+  glm::vec3 atlasTexel{0};                         // sparse: 1 / the atlas's size in texels
   bool empty = true;
   glm::dvec3 originWorld{0};
   glm::dmat4 voxelFromLocal{1};
@@ -152,12 +163,11 @@ class Renderer {
   void clearErrors() const;
 
  private:
-  // The light and afm camera programs are compiled per map kind and coefficient count (a
-  // compile-time constant, so their loops unroll into registers), on first use.
-  using ProgramKey = std::pair<MapKind, int>;
-  // The programs' GL names.
-  unsigned lightProgram(MapKind kind, int coefficients) const;
-  unsigned afmProgram(MapKind kind, int coefficients) const;
+  // The programs are compiled on first use per set of defines: the map kind and value count
+  // (compile-time constants, so their loops unroll into registers) and the volume layout.
+  unsigned program(const char* file, const std::string& defines) const;
+  unsigned lightProgram(const GpuVolume& volume, MapKind kind, int coefficients) const;
+  unsigned cameraProgram(const GpuVolume& volume, const Scene& scene) const;
   void buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;
   void buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;
   void buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;

@@ -1,9 +1,12 @@
-// OpenVDB loading: grid choice, refusal of what cannot be rendered, dense copy; see volume.h.
+// OpenVDB loading: grid choice, refusal of what cannot be rendered, the sparse copy and its
+// levels of detail; see volume.h.
 #include "volume.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/points/PointDataGrid.h>
 #include <openvdb/tools/Interpolation.h>
+
+#include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -33,14 +36,35 @@ bool isScalarFloat(const openvdb::GridBase& grid) {
   return grid.isType<openvdb::FloatGrid>() || grid.isType<openvdb::DoubleGrid>();
 }
 
-// Copies the active values of `grid` (voxels and tiles) into `out`, a dense block of `dims`
-// voxels whose voxel 0 is index coordinate `lo`; returns the largest value. NaN and infinite
-// values become 0 with a warning (SPEC §1 lets the loader reject or zero them; zeroing keeps
-// real files with a stray NaN voxel renderable). Active voxels are counted into `active`.
+glm::dmat4 worldFromIndexOf(const openvdb::GridBase& grid) {
+  openvdb::Mat4d m = grid.transform().baseMap()->getAffineMap()->getMat4();
+  glm::dmat4 out(1.0);
+  // OpenVDB matrices act on row vectors (p' = p * M); glm on column vectors.
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) out[r][c] = m(r, c);
+  return out;
+}
+
+// Refuses a volume whose bricks outgrow `maxBytes` while they are being stored.
+void checkBytes(const std::filesystem::path& file, const std::string& gridName, std::uint64_t bytes,
+                std::uint64_t maxBytes) {
+  if (bytes > maxBytes)
+    refuse(file,
+           "grid '" + gridName + "' needs more than " + std::to_string(maxBytes >> 20) +
+               " MiB of bricks (8^3 voxels each, with their index), over the limit",
+           ErrorCode::VolumeTooLarge);
+}
+
+// Copies the active values of `grid` (voxels and tiles) into `out`, whose voxel 0 is index
+// coordinate `lo`; returns the largest value. NaN and infinite values become 0 with a warning
+// (SPEC §1 lets the loader reject or zero them; zeroing keeps real files with a stray NaN voxel
+// renderable). Active voxels are counted into `active`. `budget` bounds out.bytes() plus
+// `otherBytes`.
 template <typename GridT>
-float copyActive(const GridT& grid, openvdb::Coord lo, glm::ivec3 dims, std::vector<float>& out,
-                 std::uint64_t& active, std::vector<std::string>& warnings) {
-  std::uint64_t nonFinite = 0;
+float copyActive(const std::filesystem::path& file, const GridT& grid, openvdb::Coord lo, BrickGrid& out,
+                 std::uint64_t& active, std::vector<std::string>& warnings, std::uint64_t otherBytes,
+                 std::uint64_t budget) {
+  std::uint64_t nonFinite = 0, voxels = 0;
   float maxValue = 0;
   for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
     double value = static_cast<double>(*it);
@@ -54,46 +78,64 @@ float copyActive(const GridT& grid, openvdb::Coord lo, glm::ivec3 dims, std::vec
     active += box.volume();
     if (v == 0) continue;
     maxValue = std::max(maxValue, v);
-    for (int z = box.min().z(); z <= box.max().z(); ++z)
-      for (int y = box.min().y(); y <= box.max().y(); ++y) {
-        std::size_t row = (std::size_t(z - lo.z()) * dims.y + (y - lo.y())) * dims.x;
-        std::fill_n(out.begin() + row + (box.min().x() - lo.x()), box.dim().x(), v);
-      }
+    const glm::ivec3 first(box.min().x() - lo.x(), box.min().y() - lo.y(), box.min().z() - lo.z());
+    const glm::ivec3 last(box.max().x() - lo.x(), box.max().y() - lo.y(), box.max().z() - lo.z());
+    for (int z = first.z; z <= last.z; ++z)
+      for (int y = first.y; y <= last.y; ++y)
+        for (int x = first.x; x <= last.x; ++x) out.ref({x, y, z}) = v;
+    if (!it.isVoxelValue() || (++voxels & 0xFFFF) == 0) checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
   }
+  checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
   if (nonFinite > 0)
     warnings.push_back("grid '" + grid.getName() + "': " + std::to_string(nonFinite) +
                        " NaN or infinite values were set to 0");
   return maxValue;
 }
 
-// Samples `grid` trilinearly through its own transform at every voxel of the block (voxel 0
-// at index `lo` of the transform worldFromIndex); returns the largest value.
+// Samples `grid` trilinearly through its own transform at every voxel of `out` (voxel 0 at
+// index `lo` of the transform worldFromIndex) that its active values reach; returns the largest
+// value. Only the boxes around the grid's leaves and tiles are visited.
 template <typename GridT>
-float resample(const GridT& grid, const glm::dmat4& worldFromIndex, openvdb::Coord lo, glm::ivec3 dims,
-               std::vector<float>& out) {
+float resample(const std::filesystem::path& file, const GridT& grid, const glm::dmat4& worldFromIndex,
+               openvdb::Coord lo, BrickGrid& out, std::uint64_t otherBytes, std::uint64_t budget) {
   auto accessor = grid.getConstAccessor();
   openvdb::tools::GridSampler<decltype(accessor), openvdb::tools::BoxSampler> sampler(accessor, grid.transform());
+  const glm::dmat4 toOut = glm::inverse(worldFromIndex) * worldFromIndexOf(grid);
   float maxValue = 0;
-  for (int z = 0; z < dims.z; ++z)
-    for (int y = 0; y < dims.y; ++y)
-      for (int x = 0; x < dims.x; ++x) {
-        glm::dvec3 world(worldFromIndex * glm::dvec4(lo.x() + x, lo.y() + y, lo.z() + z, 1.0));
-        double value = static_cast<double>(sampler.wsSample(openvdb::Vec3d(world.x, world.y, world.z)));
-        float v = std::isfinite(value) ? static_cast<float>(std::max(0.0, value)) : 0.0f;
-        out[(std::size_t(z) * dims.y + y) * dims.x + x] = v;
-        maxValue = std::max(maxValue, v);
-      }
+  auto visit = [&](const openvdb::CoordBBox& box) {
+    glm::dvec3 qLo(INFINITY), qHi(-INFINITY);
+    for (int i = 0; i < 8; ++i) {  // the trilinear support: one voxel more on every side
+      glm::dvec3 corner((i & 1) ? box.max().x() + 1 : box.min().x() - 1, (i & 2) ? box.max().y() + 1 : box.min().y() - 1,
+                        (i & 4) ? box.max().z() + 1 : box.min().z() - 1);
+      glm::dvec3 q(toOut * glm::dvec4(corner, 1.0));
+      qLo = glm::min(qLo, q);
+      qHi = glm::max(qHi, q);
+    }
+    const glm::ivec3 origin(lo.x(), lo.y(), lo.z());
+    glm::ivec3 first = glm::max(glm::ivec3(glm::floor(qLo)) - origin, glm::ivec3(0));
+    glm::ivec3 last = glm::min(glm::ivec3(glm::ceil(qHi)) - origin, out.dims() - 1);
+    for (int z = first.z; z <= last.z; ++z)
+      for (int y = first.y; y <= last.y; ++y)
+        for (int x = first.x; x <= last.x; ++x) {
+          glm::dvec3 world(worldFromIndex * glm::dvec4(lo.x() + x, lo.y() + y, lo.z() + z, 1.0));
+          double value = static_cast<double>(sampler.wsSample(openvdb::Vec3d(world.x, world.y, world.z)));
+          float v = std::isfinite(value) ? static_cast<float>(std::max(0.0, value)) : 0.0f;
+          if (v == 0) continue;
+          out.ref({x, y, z}) = v;
+          maxValue = std::max(maxValue, v);
+        }
+    checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
+  };
+  for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) visit(leaf->getNodeBoundingBox());
+  for (auto tile = grid.tree().cbeginValueOn(); tile; ++tile)
+    if (!tile.isVoxelValue()) {
+      openvdb::CoordBBox box;
+      tile.getBoundingBox(box);
+      visit(box);
+    }
   return maxValue;
 }
 
-glm::dmat4 worldFromIndexOf(const openvdb::GridBase& grid) {
-  openvdb::Mat4d m = grid.transform().baseMap()->getAffineMap()->getMat4();
-  glm::dmat4 out(1.0);
-  // OpenVDB matrices act on row vectors (p' = p * M); glm on column vectors.
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) out[r][c] = m(r, c);
-  return out;
-}
 
 // Refuses what cannot be rendered as a fog grid: point data, non-scalar values, level sets,
 // non-linear or singular transforms, a non-zero background.
@@ -139,6 +181,100 @@ std::pair<glm::dvec3, glm::dvec3> Volume::worldBounds() const {
     hi = glm::max(hi, c);
   }
   return {lo, hi};
+}
+
+BrickGrid::BrickGrid(glm::ivec3 dims)
+    : dims_(dims), bricks_((dims + kBrick - 1) / kBrick),
+      slots_(std::size_t(bricks_.x) * bricks_.y * bricks_.z, -1) {}
+
+std::uint64_t BrickGrid::indexBytes(glm::ivec3 dims) {
+  glm::u64vec3 bricks((glm::u64vec3(dims) + std::uint64_t(kBrick - 1)) / std::uint64_t(kBrick));
+  return bricks.x * bricks.y * bricks.z * sizeof(std::int32_t);
+}
+
+std::uint64_t BrickGrid::bytes() const {
+  return slots_.size() * sizeof(std::int32_t) + values_.size() * sizeof(float);
+}
+
+const float* BrickGrid::brick(glm::ivec3 b) const {
+  if (glm::any(glm::lessThan(b, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(b, bricks_))) return nullptr;
+  std::int32_t slot = slots_[slotOf(b)];
+  return slot < 0 ? nullptr : values_.data() + std::size_t(slot) * kBrickValues;
+}
+
+float BrickGrid::at(glm::ivec3 voxel) const {
+  if (glm::any(glm::lessThan(voxel, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(voxel, dims_))) return 0;
+  const float* values = brick(voxel / kBrick);
+  if (!values) return 0;
+  glm::ivec3 v = voxel % kBrick;
+  return values[(v.z * kBrick + v.y) * kBrick + v.x];
+}
+
+float& BrickGrid::ref(glm::ivec3 voxel) {
+  std::int32_t& slot = slots_[slotOf(voxel / kBrick)];
+  if (slot < 0) {
+    slot = std::int32_t(brickCount());
+    values_.resize(values_.size() + kBrickValues, 0.0f);
+  }
+  glm::ivec3 v = voxel % kBrick;
+  return values_[std::size_t(slot) * kBrickValues + (v.z * kBrick + v.y) * kBrick + v.x];
+}
+
+std::vector<float> BrickGrid::dense() const {
+  std::vector<float> voxels(std::size_t(dims_.x) * dims_.y * dims_.z, 0.0f);
+  forEachBrick([&](glm::ivec3 b, const float* values) {
+    for (int z = 0; z < kBrick; ++z)
+      for (int y = 0; y < kBrick; ++y)
+        for (int x = 0; x < kBrick; ++x) {
+          glm::ivec3 v = b * kBrick + glm::ivec3(x, y, z);
+          if (glm::all(glm::lessThan(v, dims_)))
+            voxels[(std::size_t(v.z) * dims_.y + v.y) * dims_.x + v.x] = values[(z * kBrick + y) * kBrick + x];
+        }
+  });
+  return voxels;
+}
+
+double Volume::voxelWorld() const {
+  glm::dmat3 m(worldFromIndex);
+  return std::max({glm::length(m[0]), glm::length(m[1]), glm::length(m[2])});
+}
+
+Volume coarserLevel(const Volume& fine) {
+  Volume coarse;
+  coarse.file = fine.file;
+  coarse.gridName = fine.gridName;
+  coarse.grids = fine.grids;
+  coarse.level = fine.level + 1;
+  coarse.emissionGrid = fine.emissionGrid;
+  coarse.activeVoxels = fine.activeVoxels;
+  coarse.warnings = fine.warnings;
+  // Coarse voxel J sits at fine index 2J + 1/2, the centre of the voxels it averages.
+  coarse.worldFromIndex = fine.worldFromIndex * glm::translate(glm::dmat4(1.0), glm::dvec3(0.5)) *
+                          glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
+  if (fine.empty()) return coarse;
+  auto floorHalf = [](glm::ivec3 i) { return glm::ivec3(glm::floor(glm::dvec3(i) / 2.0)); };
+  const glm::ivec3 lo = floorHalf(fine.indexMin + 1) - 1, hi = floorHalf(fine.indexMin + fine.dims - 2) + 1;
+  coarse.indexMin = lo;
+  coarse.dims = hi - lo + 1;
+  auto halve = [&](const BrickGrid& from, float& maxValue) {
+    BrickGrid to(coarse.dims);
+    from.forEachBrick([&](glm::ivec3 b, const float* values) {
+      for (int z = 0; z < kBrick; ++z)
+        for (int y = 0; y < kBrick; ++y)
+          for (int x = 0; x < kBrick; ++x) {
+            float v = values[(z * kBrick + y) * kBrick + x];
+            if (v != 0) to.ref(floorHalf(fine.indexMin + b * kBrick + glm::ivec3(x, y, z)) - lo) += v / 8.0f;
+          }
+    });
+    maxValue = 0;
+    to.forEachBrick([&](glm::ivec3, const float* values) {
+      maxValue = std::max(maxValue, *std::max_element(values, values + BrickGrid::kBrickValues));
+    });
+    return to;
+  };
+  coarse.density = halve(fine.density, coarse.maxDensity);
+  if (!fine.emissionGrid.empty()) coarse.emission = halve(fine.emission, coarse.maxEmission);
+  return coarse;
 }
 
 Volume loadVolume(const std::filesystem::path& file, const std::string& gridName, std::uint64_t maxBytes,
@@ -238,39 +374,40 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
       }
   }
   if (!bbox.empty()) {
-    glm::ivec3 dims(bbox.dim().x() + 2, bbox.dim().y() + 2, bbox.dim().z() + 2);
-    std::uint64_t bytes = std::uint64_t(dims.x) * dims.y * dims.z * sizeof(float) * (emitting ? 2 : 1);
-    if (bytes > maxBytes)
+    const glm::ivec3 dims(bbox.dim().x() + 2, bbox.dim().y() + 2, bbox.dim().z() + 2);
+    const std::uint64_t indexBytes = BrickGrid::indexBytes(dims) * (emitting ? 2 : 1);
+    if (indexBytes > maxBytes)
       refuse(file,
-             "grid '" + volume.gridName + "' needs a dense block of " + std::to_string(dims.x) + "x" +
-                 std::to_string(dims.y) + "x" + std::to_string(dims.z) + " voxels (" + std::to_string(bytes >> 20) +
-                 " MiB), over the limit of " + std::to_string(maxBytes >> 20) + " MiB",
+             "grid '" + volume.gridName + "' spans " + std::to_string(dims.x) + "x" + std::to_string(dims.y) + "x" +
+                 std::to_string(dims.z) + " voxels; the index of its 8^3 bricks alone needs " +
+                 std::to_string(indexBytes >> 20) + " MiB, over the limit of " + std::to_string(maxBytes >> 20) + " MiB",
              ErrorCode::VolumeTooLarge);
     const openvdb::Coord lo = bbox.min().offsetBy(-1);
     volume.indexMin = glm::ivec3(lo.x(), lo.y(), lo.z());
     volume.dims = dims;
-    const std::size_t voxels = std::size_t(dims.x) * dims.y * dims.z;
-    volume.density.assign(voxels, 0.0f);
+    volume.density = BrickGrid(dims);
+    const std::uint64_t otherIndex = emitting ? BrickGrid::indexBytes(dims) : 0;
     if (chosen->isType<openvdb::FloatGrid>())
-      volume.maxDensity = copyActive(*openvdb::gridPtrCast<openvdb::FloatGrid>(chosen), lo, dims, volume.density,
-                                     volume.activeVoxels, volume.warnings);
+      volume.maxDensity = copyActive(file, *openvdb::gridPtrCast<openvdb::FloatGrid>(chosen), lo, volume.density,
+                                     volume.activeVoxels, volume.warnings, otherIndex, maxBytes);
     else
-      volume.maxDensity = copyActive(*openvdb::gridPtrCast<openvdb::DoubleGrid>(chosen), lo, dims, volume.density,
-                                     volume.activeVoxels, volume.warnings);
+      volume.maxDensity = copyActive(file, *openvdb::gridPtrCast<openvdb::DoubleGrid>(chosen), lo, volume.density,
+                                     volume.activeVoxels, volume.warnings, otherIndex, maxBytes);
     if (emitting) {
-      volume.emission.assign(voxels, 0.0f);
+      volume.emission = BrickGrid(dims);
       std::uint64_t ignored = 0;
+      const std::uint64_t densityBytes = volume.density.bytes();
       auto fill = [&](const auto& grid) {
-        return sameLattice ? copyActive(grid, lo, dims, volume.emission, ignored, volume.warnings)
-                           : resample(grid, volume.worldFromIndex, lo, dims, volume.emission);
+        return sameLattice ? copyActive(file, grid, lo, volume.emission, ignored, volume.warnings, densityBytes, maxBytes)
+                           : resample(file, grid, volume.worldFromIndex, lo, volume.emission, densityBytes, maxBytes);
       };
       volume.maxEmission = emitting->isType<openvdb::FloatGrid>() ? fill(*openvdb::gridPtrCast<openvdb::FloatGrid>(emitting))
                                                                   : fill(*openvdb::gridPtrCast<openvdb::DoubleGrid>(emitting));
     }
     if (volume.empty()) {  // nothing but zeros: render as empty
       volume.dims = glm::ivec3(0);
-      volume.density.clear();
-      volume.emission.clear();
+      volume.density = BrickGrid();
+      volume.emission = BrickGrid();
     }
   }
   if (volume.empty()) volume.warnings.push_back("grid '" + volume.gridName + "' is empty; renders the background");

@@ -29,7 +29,6 @@ uniform vec3 background;
 uniform int transparent;
 uniform float viewStepWorld;
 uniform float lightStepWorld;  // dual
-uniform ivec3 blockCount;
 
 // Emission (SPEC §1): a second grid on the density's block, seen along the view ray only.
 layout(binding = EMISSION_BINDING) uniform sampler3D emissionTex;
@@ -40,7 +39,7 @@ uniform float temperatureScale;
 
 // Emitted radiance per unit length at voxel position v.
 vec3 emissionAt(vec3 v) {
-  float e = max(texture(emissionTex, (v + 0.5) / volumeDims).r, 0.0);
+  float e = max(texture(emissionTex, voxelTexCoord(v)).r, 0.0);
   if (emissionMode == 1) return emissionScale * e;
   // Blackbody: sigma_SB T^4 / pi * 1e-6 times the colour, as Blender's Principled Volume.
   float kelvin = temperatureScale * e;
@@ -267,10 +266,11 @@ void main() {
   }
 
   // Medium: march [0, sEnd], skipping empty blocks, stopping once the view is opaque. The last
-  // thousandth of a step is left out, so each iteration advances by more than a float ulp.
+  // thousandth of a step (or of a ray shorter than one) is left out, so each iteration
+  // advances by more than a float ulp.
   vec3 ov = (voxelFromLocal * vec4(entry, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * dir;
-  const float sDone = sEnd - 1e-3 * viewStepWorld;
+  const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
   const float opaque = earlyStop == 1 ? 1e-4 : 0.0;
   uint sampleCount = 0u, skipCount = 0u;
   for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > opaque; ++iteration) {
@@ -278,8 +278,7 @@ void main() {
     vec3 mid = ov + (s + 0.5 * dt) * dv;
     // A step whose midpoint lies in an empty block would sample nothing: jump to the block's
     // exit instead. The exit lies beyond the midpoint, so every iteration advances >= dt / 2.
-    ivec3 block = clamp(ivec3(floor(mid / float(BLOCK))), ivec3(0), blockCount - 1);
-    if (skipEmpty == 1 && texelFetch(blockMaxTex, block, 0).r == 0.0) {
+    if (skipEmpty == 1 && blockEntry(blockOf(mid)).x == 0u) {
       s = max(blockExit(ov, dv, mid), s + 0.5 * dt);
       haveStart = false;
       ++skipCount;

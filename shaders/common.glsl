@@ -6,11 +6,17 @@ const float PI = 3.14159265358979;
 // Optical depth at which a light-map ray counts as extinguished (transmittance 4.5e-5).
 const float TAU_CUT = 8.0;
 
-layout(binding = 0) uniform sampler3D densityTex;   // raw density; texel n centred at voxel n
-layout(binding = 1) uniform sampler3D blockMaxTex;  // max density over each BLOCK^3 cell group
+// The voxels (renderer/volume_upload.cpp): dense, texel n centred at voxel n; SPARSE, an atlas
+// of bricks of (BLOCK + 1)^3 texels, block b's voxels BLOCK b .. BLOCK b + BLOCK.
+layout(binding = 0) uniform sampler3D densityTex;
+// Per block of BLOCK^3 voxels (voxel coordinates [BLOCK b, BLOCK (b + 1)]): the bits of its
+// largest density, and its brick's atlas position (3 x 10 bits, in bricks).
+layout(binding = 1) uniform usamplerBuffer blockTable;
 
 uniform mat4 voxelFromLocal;  // affine
 uniform vec3 volumeDims;      // the medium is the voxel-centre box [0, dims - 1]
+uniform ivec3 blockCount;
+uniform vec3 atlasTexel;      // SPARSE: 1 / the atlas's size in texels
 uniform float densityScale;
 uniform int volumeEmpty;      // 1: no medium at all
 uniform float sceneEpsilon;   // world length far below any feature (1e-5 of the box diagonal)
@@ -35,14 +41,34 @@ struct SolidData {
 layout(std140, binding = 1) uniform Solids { SolidData solids[MAX_SOLIDS]; };
 uniform int solidCount;
 
+// The block holding voxel position v (the nearest one outside the box).
+ivec3 blockOf(vec3 v) {
+  return clamp(ivec3(floor(v / float(BLOCK))), ivec3(0), blockCount - 1);
+}
+uvec2 blockEntry(ivec3 b) {
+  return texelFetch(blockTable, (b.z * blockCount.y + b.y) * blockCount.x + b.x).rg;
+}
+
+// Where a voxel texture holds voxel position v, for trilinear sampling. Outside the box both
+// layouts read its zero border.
+vec3 voxelTexCoord(vec3 v) {
+#ifdef SPARSE
+  ivec3 b = blockOf(v);
+  uint at = blockEntry(b).y;
+  vec3 brick = vec3(uvec3(at & 1023u, (at >> 10) & 1023u, at >> 20)) * float(BLOCK + 1);
+  return (brick + clamp(v - vec3(b * BLOCK), 0.0, float(BLOCK)) + 0.5) * atlasTexel;
+#else
+  return (v + 0.5) / volumeDims;
+#endif
+}
+
 float sigmaAtVoxel(vec3 v) {
-  return densityScale * texture(densityTex, (v + 0.5) / volumeDims).r;
+  return densityScale * texture(densityTex, voxelTexCoord(v)).r;
 }
 
 // The largest extinction in the empty-space block holding voxel position v.
 float blockMaxSigma(vec3 v) {
-  ivec3 blocks = textureSize(blockMaxTex, 0);
-  return densityScale * texelFetch(blockMaxTex, clamp(ivec3(floor(v / float(BLOCK))), ivec3(0), blocks - 1), 0).r;
+  return densityScale * uintBitsToFloat(blockEntry(blockOf(v)).x);
 }
 
 // Ray (local origin o, unit direction d) against the medium box: (tNear, tFar), empty if tNear >= tFar.

@@ -9,7 +9,7 @@ target_compile_definitions(haze_test_support PUBLIC
   HAZE_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
 
 # One binary per suite; each test binary creates one EGL context.
-foreach(suite scene loader analytic afm_vs_dual stability golden leave_out)
+foreach(suite scene loader analytic afm_vs_dual stability golden leave_out sparse)
   add_executable(test_${suite} test_${suite}.cpp)
   target_link_libraries(test_${suite} PRIVATE haze_test_support GTest::gtest_main)
   gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -72,7 +72,8 @@ TEST(Loader, ActiveTilesCountAsVoxels) {
   EXPECT_EQ(v.activeVoxels, 1000000u);
   EXPECT_EQ(indexMinActive(v), glm::ivec3(-50));
   EXPECT_EQ(indexMax(v), glm::ivec3(49));
-  std::size_t ones = std::count(v.density.begin(), v.density.end(), 1.0f);
+  const std::vector<float> voxels = v.density.dense();
+  std::size_t ones = std::count(voxels.begin(), voxels.end(), 1.0f);
   EXPECT_EQ(ones, 1000000u) << "every voxel of the constant block, tiles included";
 }
 
@@ -105,8 +106,10 @@ TEST(Loader, RefusesWhatIsNotAFogVolume) {
 }
 
 TEST(Loader, RefusesVolumesOverTheMemoryLimit) {
-  std::string message = refusal(dataDir() / "ImageEngine_cortex_smoke.vdb", "", 8u << 20);
-  EXPECT_NE(message.find("113x224x114 voxels (11 MiB), over the limit of 8 MiB"), std::string::npos) << message;
+  // The smoke's bricks take 8.6 MiB (its dense box would take 11 MiB).
+  std::string message = refusal(dataDir() / "ImageEngine_cortex_smoke.vdb", "", 4u << 20);
+  EXPECT_NE(message.find("grid 'density' needs more than 4 MiB of bricks"), std::string::npos) << message;
+  EXPECT_GT(loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb").bytes(), 4u << 20);
 }
 
 TEST(Loader, TilesRenderLikeTheSameVoxels) {
@@ -120,7 +123,7 @@ TEST(Loader, TilesRenderLikeTheSameVoxels) {
   auto tiles = writeVdb("tiles.vdb", {spec});
   Volume a = loadVolume(voxels), b = loadVolume(tiles);
   EXPECT_EQ(a.dims, b.dims);
-  EXPECT_EQ(a.density, b.density);
+  EXPECT_EQ(a.density.dense(), b.density.dense());
   Scene scene;
   scene.output.width = 32;
   scene.output.height = 32;
@@ -132,14 +135,16 @@ TEST(Loader, NegativeValuesAndNaNCountAsZero) {
   spec.max = glm::ivec3(3);
   spec.value = [](glm::ivec3 i) { return i.x < 2 ? -1.0f : 0.5f; };
   Volume v = loadVolume(writeVdb("negative.vdb", {spec}));
-  EXPECT_EQ(*std::min_element(v.density.begin(), v.density.end()), 0.0f);
+  const std::vector<float> voxels = v.density.dense();
+  EXPECT_EQ(*std::min_element(voxels.begin(), voxels.end()), 0.0f);
   EXPECT_EQ(v.maxDensity, 0.5f);
   spec.value = [](glm::ivec3 i) { return i.x == 1 ? NAN : i.x == 2 ? INFINITY : 1.0f; };
   Volume nan = loadVolume(writeVdb("nan.vdb", {spec}));
   ASSERT_EQ(nan.warnings.size(), 1u);
   EXPECT_EQ(nan.warnings[0], "grid 'density': 32 NaN or infinite values were set to 0");
   EXPECT_EQ(nan.maxDensity, 1.0f);
-  EXPECT_EQ(std::count_if(nan.density.begin(), nan.density.end(), [](float d) { return !std::isfinite(d); }), 0);
+  const std::vector<float> nanVoxels = nan.density.dense();
+  EXPECT_EQ(std::count_if(nanVoxels.begin(), nanVoxels.end(), [](float d) { return !std::isfinite(d); }), 0);
 }
 
 TEST(Loader, RotationAndNonUniformScaleAreHonoured) {
@@ -192,9 +197,10 @@ TEST(Loader, EmissionGridSharesTheDensityBlock) {
   Volume plain = loadVolume(pixar);
   Volume fire = loadVolume(pixar, "", kDefaultMaxVolumeBytes, "heat");
   EXPECT_EQ(fire.emissionGrid, "heat");
-  EXPECT_EQ(fire.emission.size(), fire.density.size());
+  EXPECT_EQ(fire.emission.dims(), fire.density.dims());
   EXPECT_GT(fire.maxEmission, 0.0f);
-  EXPECT_TRUE(plain.emission.empty());
+  EXPECT_EQ(plain.emission.brickCount(), 0u);
+  EXPECT_FALSE(plain.emits());
   EXPECT_EQ(glm::min(fire.indexMin, plain.indexMin), fire.indexMin);
   EXPECT_EQ(glm::max(fire.indexMin + fire.dims, plain.indexMin + plain.dims), fire.indexMin + fire.dims);
 
@@ -220,7 +226,7 @@ TEST(Loader, EmissionGridSharesTheDensityBlock) {
   EXPECT_GE(indexMax(v).x, 23);  // the glow's index 11 is density index 22..23
   EXPECT_NEAR(v.maxEmission, 5.0f, 1e-5);
   const glm::ivec3 inside = glm::ivec3(19, 3, 3) - v.indexMin;  // world (19, 3, 3): glow index (9.5, 1.5, 1.5)
-  EXPECT_NEAR(v.emission[(std::size_t(inside.z) * v.dims.y + inside.y) * v.dims.x + inside.x], 5.0f, 1e-5);
+  EXPECT_NEAR(v.emission.at(inside), 5.0f, 1e-5);
 }
 
 }  // namespace
