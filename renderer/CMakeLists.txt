@@ -8,7 +8,7 @@ haze_embed(embedded_shaders Shaders
   ${PROJECT_SOURCE_DIR}/shaders/camera.comp)
 
 add_library(haze_renderer STATIC
-  egl_context.cpp gl.cpp volume.cpp scene.cpp image.cpp image_metrics.cpp blackbody.cpp
+  egl_context.cpp gl.cpp volume.cpp level_of_detail.cpp scene.cpp image.cpp image_metrics.cpp blackbody.cpp
   renderer.cpp passes.cpp volume_upload.cpp light_map.cpp camera_pass.cpp
   ${embedded_shaders})
 target_include_directories(haze_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

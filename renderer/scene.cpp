@@ -212,6 +212,11 @@ Quality readQuality(const json& value) {
   q.viewSteps = r.integer("view_steps", q.viewSteps, 1, Limits::kMaxSteps);
   const std::string map = r.choice("map", mapKindName(q.map), {"levels", "dct", "slices"});
   q.map = map == "dct" ? MapKind::Dct : map == "slices" ? MapKind::Slices : MapKind::Levels;
+  if (r.has("lod") && r.get("lod").is_string()) {
+    if (r.get("lod") != "auto") bad("quality.lod", "must be \"auto\" or an integer in [0, " + std::to_string(Quality::kMaxLevel) + "]");
+  } else {
+    q.lod = r.integer("lod", q.lod, 0, Quality::kMaxLevel);
+  }
   r.finish();
   return q;
 }
@@ -250,9 +255,9 @@ Output readOutput(const json& value) {
 // Chosen from the error-versus-time study (docs/ERROR_VS_TIME.md): the view steps dominate
 // the error, maps beyond 256 texels and light steps beyond 128 barely matter at preview.
 Quality qualityPreset(const std::string& name, const std::string& field) {
-  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices};
-  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices};
-  if (name == "final") return {"final", 512, 60, 256, 384, MapKind::Slices};
+  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2};
+  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4};
+  if (name == "final") return {"final", 512, 60, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
 

@@ -62,12 +62,18 @@ enum class MapKind {
 
 // Values come from qualityPreset, the one table of presets.
 struct Quality {
+  static constexpr int kAutoLevel = -1;
+  static constexpr int kMaxLevel = 8;  // 256x the file's voxel edge
   std::string preset;
   int mapSize = 0;
   int coefficients = 0;
   int lightSteps = 0;
   int viewSteps = 0;
   MapKind map = MapKind::Slices;
+  // The volume's level of detail (level_of_detail.h): kAutoLevel picks the coarsest level whose
+  // voxels still fit `pixelVoxels` times across a pixel's footprint where the view meets the box.
+  int lod = kAutoLevel;
+  double pixelVoxels = 1;
 };
 
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.

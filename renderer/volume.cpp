@@ -64,28 +64,60 @@ template <typename GridT>
 float copyActive(const std::filesystem::path& file, const GridT& grid, openvdb::Coord lo, BrickGrid& out,
                  std::uint64_t& active, std::vector<std::string>& warnings, std::uint64_t otherBytes,
                  std::uint64_t budget) {
-  std::uint64_t nonFinite = 0, voxels = 0;
+  std::uint64_t nonFinite = 0;
   float maxValue = 0;
-  for (auto it = grid.tree().cbeginValueOn(); it; ++it) {
-    double value = static_cast<double>(*it);
+  const glm::ivec3 origin(lo.x(), lo.y(), lo.z());
+  // Stores v at voxel u; false when v is not finite.
+  auto store = [&](glm::ivec3 u, double value, std::uint64_t count, auto&& fill) {
     if (!std::isfinite(value)) {
-      nonFinite += it.getVoxelCount();
-      continue;
+      nonFinite += count;
+      return;
     }
+    active += count;
     float v = static_cast<float>(std::max(0.0, value));
-    openvdb::CoordBBox box;
-    it.getBoundingBox(box);
-    active += box.volume();
-    if (v == 0) continue;
+    if (v == 0) return;
     maxValue = std::max(maxValue, v);
-    const glm::ivec3 first(box.min().x() - lo.x(), box.min().y() - lo.y(), box.min().z() - lo.z());
-    const glm::ivec3 last(box.max().x() - lo.x(), box.max().y() - lo.y(), box.max().z() - lo.z());
+    fill(u, v);
+  };
+  auto setVoxel = [&](glm::ivec3 u, float v) { out.ref(u) = v; };
+  // Room for every brick a leaf overlaps, so the bricks are not moved while they grow.
+  std::vector<bool> overlapped(std::size_t(out.bricks().x) * out.bricks().y * out.bricks().z);
+  std::size_t bricks = out.brickCount();
+  for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
+    const openvdb::CoordBBox box = leaf->getNodeBoundingBox();
+    const glm::ivec3 first = glm::max(glm::ivec3(box.min().x(), box.min().y(), box.min().z()) - origin, 0) / kBrick;
+    const glm::ivec3 last = glm::min(glm::ivec3(box.max().x(), box.max().y(), box.max().z()) - origin, out.dims() - 1) / kBrick;
     for (int z = first.z; z <= last.z; ++z)
       for (int y = first.y; y <= last.y; ++y)
-        for (int x = first.x; x <= last.x; ++x) out.ref({x, y, z}) = v;
-    if (!it.isVoxelValue() || (++voxels & 0xFFFF) == 0) checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
+        for (int x = first.x; x <= last.x; ++x) {
+          auto mark = overlapped[(std::size_t(z) * out.bricks().y + y) * out.bricks().x + x];
+          if (!mark && !out.brick({x, y, z})) ++bricks;
+          mark = true;
+        }
   }
-  checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
+  out.reserve(bricks);
+  for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
+    for (auto it = leaf->cbeginValueOn(); it; ++it) {
+      const openvdb::Coord c = it.getCoord();
+      store(glm::ivec3(c.x(), c.y(), c.z()) - origin, static_cast<double>(*it), 1, setVoxel);
+    }
+    checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
+  }
+  // Active tiles: every voxel they cover.
+  auto tiles = grid.tree().cbeginValueOn();
+  tiles.setMaxDepth(decltype(tiles)::LEAF_DEPTH - 1);
+  for (; tiles; ++tiles) {
+    openvdb::CoordBBox box;
+    tiles.getBoundingBox(box);
+    const glm::ivec3 first = glm::ivec3(box.min().x(), box.min().y(), box.min().z()) - origin;
+    store(first, static_cast<double>(*tiles), box.volume(), [&](glm::ivec3, float v) {
+      const glm::ivec3 last = glm::ivec3(box.max().x(), box.max().y(), box.max().z()) - origin;
+      for (int z = first.z; z <= last.z; ++z)
+        for (int y = first.y; y <= last.y; ++y)
+          for (int x = first.x; x <= last.x; ++x) setVoxel({x, y, z}, v);
+    });
+    checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
+  }
   if (nonFinite > 0)
     warnings.push_back("grid '" + grid.getName() + "': " + std::to_string(nonFinite) +
                        " NaN or infinite values were set to 0");
@@ -211,13 +243,18 @@ float BrickGrid::at(glm::ivec3 voxel) const {
 }
 
 float& BrickGrid::ref(glm::ivec3 voxel) {
-  std::int32_t& slot = slots_[slotOf(voxel / kBrick)];
-  if (slot < 0) {
-    slot = std::int32_t(brickCount());
-    values_.resize(values_.size() + kBrickValues, 0.0f);
+  const glm::ivec3 b = voxel / kBrick;
+  if (b != lastBrick_) {
+    std::int32_t& slot = slots_[slotOf(b)];
+    if (slot < 0) {
+      slot = std::int32_t(brickCount());
+      values_.resize(values_.size() + kBrickValues, 0.0f);
+    }
+    lastBrick_ = b;
+    lastOffset_ = std::size_t(slot) * kBrickValues;
   }
-  glm::ivec3 v = voxel % kBrick;
-  return values_[std::size_t(slot) * kBrickValues + (v.z * kBrick + v.y) * kBrick + v.x];
+  const glm::ivec3 v = voxel % kBrick;
+  return values_[lastOffset_ + (v.z * kBrick + v.y) * kBrick + v.x];
 }
 
 std::vector<float> BrickGrid::dense() const {
@@ -251,6 +288,7 @@ Volume coarserLevel(const Volume& fine) {
   // Coarse voxel J sits at fine index 2J + 1/2, the centre of the voxels it averages.
   coarse.worldFromIndex = fine.worldFromIndex * glm::translate(glm::dmat4(1.0), glm::dvec3(0.5)) *
                           glm::scale(glm::dmat4(1.0), glm::dvec3(2.0));
+  coarse.frameOrigin = fine.frameOrigin;
   if (fine.empty()) return coarse;
   auto floorHalf = [](glm::ivec3 i) { return glm::ivec3(glm::floor(glm::dvec3(i) / 2.0)); };
   const glm::ivec3 lo = floorHalf(fine.indexMin + 1) - 1, hi = floorHalf(fine.indexMin + fine.dims - 2) + 1;
@@ -258,6 +296,7 @@ Volume coarserLevel(const Volume& fine) {
   coarse.dims = hi - lo + 1;
   auto halve = [&](const BrickGrid& from, float& maxValue) {
     BrickGrid to(coarse.dims);
+    to.reserve(from.brickCount());
     from.forEachBrick([&](glm::ivec3 b, const float* values) {
       for (int z = 0; z < kBrick; ++z)
         for (int y = 0; y < kBrick; ++y)
@@ -404,6 +443,8 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
       volume.maxEmission = emitting->isType<openvdb::FloatGrid>() ? fill(*openvdb::gridPtrCast<openvdb::FloatGrid>(emitting))
                                                                   : fill(*openvdb::gridPtrCast<openvdb::DoubleGrid>(emitting));
     }
+    auto [worldLo, worldHi] = volume.worldBounds();
+    volume.frameOrigin = 0.5 * (worldLo + worldHi);
     if (volume.empty()) {  // nothing but zeros: render as empty
       volume.dims = glm::ivec3(0);
       volume.density = BrickGrid();

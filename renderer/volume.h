@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,8 +32,11 @@ class BrickGrid {
   std::size_t brickCount() const { return values_.size() / kBrickValues; }
   // 0 outside the box and in bricks not stored.
   float at(glm::ivec3 voxel) const;
-  // The voxel's value, storing its brick (zeros) first if needed; `voxel` lies in the box.
+  // The voxel's value, storing its brick (zeros) first if needed; `voxel` lies in the box. The
+  // last brick used is kept at hand, so runs of voxels in one brick cost no index lookup.
   float& ref(glm::ivec3 voxel);
+  // Room for `bricks` bricks in all, so storing them does not move the others.
+  void reserve(std::size_t bricks) { values_.reserve(bricks * kBrickValues); }
   // Brick b's kBrick^3 values (x fastest), or nullptr when it is not stored.
   const float* brick(glm::ivec3 b) const;
   std::uint64_t bytes() const;  // what the bricks and the index take
@@ -56,6 +60,8 @@ class BrickGrid {
   glm::ivec3 dims_{0}, bricks_{0};
   std::vector<std::int32_t> slots_;  // per brick of the box: its index into values_, or -1
   std::vector<float> values_;        // kBrickValues per stored brick
+  glm::ivec3 lastBrick_{-1};         // ref's brick at hand
+  std::size_t lastOffset_ = 0;
 };
 
 struct GridInfo {
@@ -78,6 +84,10 @@ struct Volume {
   glm::ivec3 indexMin{0};
   glm::ivec3 dims{0};                    // 0 when the grid is empty
   glm::dmat4 worldFromIndex{1.0};        // the grid's affine transform (at this level)
+  // The GPU's local frame origin (GpuVolume::originWorld): level 0's box centre, kept by every
+  // level, so a light map built on one level is read right by a render of another. Unset: the
+  // box centre.
+  std::optional<glm::dvec3> frameOrigin;
   BrickGrid density;                     // negative values stored as 0
   float maxDensity = 0;
   std::string emissionGrid;              // empty: no emission grid was asked for

@@ -90,7 +90,7 @@ GpuVolume Renderer::upload(const Volume& volume) const {
     glm::dmat4 indexFromVoxel = glm::translate(glm::dmat4(1.0), glm::dvec3(volume.indexMin));
     glm::dmat4 worldFromVoxel = volume.worldFromIndex * indexFromVoxel;
     glm::dvec3 centreVoxel = 0.5 * glm::dvec3(volume.dims - 1);
-    gpu.originWorld = glm::dvec3(worldFromVoxel * glm::dvec4(centreVoxel, 1.0));
+    gpu.originWorld = volume.frameOrigin.value_or(glm::dvec3(worldFromVoxel * glm::dvec4(centreVoxel, 1.0)));
     gpu.voxelFromLocal = glm::inverse(worldFromVoxel) * glm::translate(glm::dmat4(1.0), gpu.originWorld);
     for (const auto& c : volume.worldCorners()) gpu.cornersLocal.push_back(c - gpu.originWorld);
     std::tie(gpu.worldMin, gpu.worldMax) = volume.worldBounds();

@@ -17,7 +17,7 @@ CommandLine serverCommandLine(ServerConfig& c) {
                 "HAZE_MAX_JSON_KB");
   options.value("--queue", "N", "renders that may wait; more get 503 (default 16)", positive(c.queueCapacity),
                 "HAZE_QUEUE");
-  options.value("--gpu-volume-mb", "MB", "GPU memory for resident volumes (default 2048)",
+  options.value("--gpu-volume-mb", "MB", "GPU memory for resident volumes (default 2048); a volume over\nit renders at a coarser level of detail",
                 positive(c.gpuVolumeBytes, 1ull << 20), "HAZE_GPU_VOLUME_MB");
   options.value("--afm-cache-mb", "MB", "GPU memory for cached light maps (default 1024)",
                 positive(c.afmCacheBytes, 1ull << 20), "HAZE_AFM_CACHE_MB");

@@ -6,6 +6,7 @@
 
 #include "command_line.h"
 #include "inspect.h"
+#include "level_of_detail.h"
 
 namespace haze {
 
@@ -17,7 +18,7 @@ struct ServerConfig {
   std::uint64_t maxUploadBytes = 2048ull << 20;    // POST /v1/volumes
   std::uint64_t maxJsonBytes = 1ull << 20;         // render requests
   std::size_t queueCapacity = 16;                  // renders waiting; beyond it 503
-  std::uint64_t gpuVolumeBytes = 2048ull << 20;    // resident volumes (LRU)
+  std::uint64_t gpuVolumeBytes = kDefaultGpuVolumeBytes;  // resident volumes (LRU); a level must fit
   std::uint64_t afmCacheBytes = 1024ull << 20;     // cached light maps (LRU)
   int timeoutSeconds = 15;                         // socket read and write timeouts
   int connections = 128;                           // connection threads (idle clients hold one each)

@@ -78,55 +78,97 @@ void RenderService::run() {
   context_.reset();
 }
 
-const GpuVolume& RenderService::residentVolume(const Scene& scene, PassTimes& times) {
+RenderService::Resident RenderService::residentVolumes(Scene& scene, PassTimes& times) {
   const std::string emissionGrid = scene.emission ? scene.emission->grid : "";
   const std::string key = scene.volume + "|" + scene.grid + "|" + emissionGrid;
-  for (auto it = volumes_.begin(); it != volumes_.end(); ++it)
-    if (it->key == key) {
-      volumes_.splice(volumes_.begin(), volumes_, it);
-      return volumes_.front().volume;
-    }
-  Stopwatch loadClock;
   const std::string file = store_.path(scene.volume).string();
-  Volume volume;
-  try {
-    volume = loadVolume(file, scene.grid, kDefaultMaxVolumeBytes, emissionGrid);
-  } catch (const Error& e) {
-    // The client knows the file as its volume id, not as the server's path.
-    std::string message = e.message();
-    for (std::size_t at; (at = message.find(file)) != std::string::npos;) message.replace(at, file.size(), "volume " + scene.volume);
-    throw Error(e.code(), e.subject() == file ? "volume" : e.subject(), message);
+  std::optional<Volume> loaded;
+  auto load = [&] {
+    Stopwatch loadClock;
+    try {
+      loaded = loadVolume(file, scene.grid, kDefaultMaxVolumeBytes, emissionGrid);
+    } catch (const Error& e) {
+      // The client knows the file as its volume id, not as the server's path.
+      std::string message = e.message();
+      for (std::size_t at; (at = message.find(file)) != std::string::npos;) message.replace(at, file.size(), "volume " + scene.volume);
+      throw Error(e.code(), e.subject() == file ? "volume" : e.subject(), message);
+    }
+    times.add("load", loadClock.ms());
+  };
+  // The level of detail is chosen on level 0's box, which also frames a scene without a camera.
+  auto shape = shapes_.find(key);
+  if (shape == shapes_.end()) {
+    load();
+    shape = shapes_.emplace(key, shapeOf(*loaded)).first;
   }
-  times.add("load", loadClock.ms());
+  scene.camera = sceneCamera(scene, shape->second);
+  const int wanted = wantedLevel(shape->second, scene);
+  const bool maps = scene.method == Method::Afm && !scene.lights.empty();
+  auto find = [&](const std::string& levelKey) -> ResidentVolume* {
+    for (auto it = volumes_.begin(); it != volumes_.end(); ++it)
+      if (it->key == levelKey) {
+        volumes_.splice(volumes_.begin(), volumes_, it);
+        return &volumes_.front();
+      }
+    return nullptr;
+  };
+  // The base level (the maps') is known once the volume was coarsened to fit; the view's
+  // level is at least the base's.
+  auto base = bases_.find(key);
+  ResidentVolume* baseVolume = base != bases_.end() && maps ? find(key + "|" + std::to_string(base->second)) : nullptr;
+  ResidentVolume* viewVolume = base != bases_.end() ? find(key + "|" + std::to_string(std::max(wanted, base->second))) : nullptr;
+  if (viewVolume && (baseVolume || !maps)) return {&viewVolume->volume, baseVolume ? &baseVolume->volume : nullptr};
+
+  if (!loaded) load();
+  Stopwatch lodClock;
+  RenderLevels levels = renderLevels(std::move(*loaded), wanted, gpuVolumeBytes_);
+  if (levels.forView().level > 0) times.add("lod", lodClock.ms());
+  bases_[key] = levels.base.level;
   Stopwatch uploadClock;
-  volumes_.push_front({key, renderer_->upload(volume)});
+  auto add = [&](const Volume& volume) {
+    volumes_.push_front({key + "|" + std::to_string(volume.level), renderer_->upload(volume)});
+    std::lock_guard lock(mutex_);
+    stats_.volumeLoads++;
+    stats_.volumeBytes += volumes_.front().volume.bytes;
+    return &volumes_.front();
+  };
+  // Found entries stay valid: std::list nodes never move.
+  if (!levels.view || maps) baseVolume = find(key + "|" + std::to_string(levels.base.level));
+  if ((!levels.view || maps) && !baseVolume) baseVolume = add(levels.base);
+  viewVolume = levels.view ? find(key + "|" + std::to_string(levels.view->level)) : baseVolume;
+  if (!viewVolume) viewVolume = add(*levels.view);
   times.add("upload", uploadClock.ms());
+  // Over the budget, the least recently used volumes go, never the two this render holds.
   std::lock_guard lock(mutex_);
-  stats_.volumeLoads++;
-  stats_.volumeBytes += volumes_.front().volume.bytes;
-  while (stats_.volumeBytes > gpuVolumeBytes_ && volumes_.size() > 1) {
+  while (stats_.volumeBytes > gpuVolumeBytes_ && volumes_.size() > 2) {
     stats_.volumeBytes -= volumes_.back().volume.bytes;
     stats_.volumeEvictions++;
     volumes_.pop_back();
   }
-  return volumes_.front().volume;
+  return {&viewVolume->volume, maps && levels.view ? &baseVolume->volume : nullptr};
 }
 
-RenderResult RenderService::render(const Scene& scene) {
+RenderResult RenderService::render(const Scene& requested) {
   if (!renderer_) throw *startError_;
   RenderResult result;
-  const GpuVolume& volume = residentVolume(scene, result.times);
+  Scene scene = requested;  // residentVolumes frames a scene without a camera
+  const Resident resident = residentVolumes(scene, result.times);
+  const GpuVolume& volume = *resident.view;
+  const GpuVolume& mapVolume = resident.base ? *resident.base : volume;
+  result.level = volume.level;
+  // A map depends on its level's voxels.
+  const std::string volumeKey = scene.volume + "|level " + std::to_string(mapVolume.level);
   std::vector<const LightMap*> maps;
   result.afmCacheHit = true;
   renderer_->checkMapsFit(volume, scene);
   if (scene.method == Method::Afm) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
-      const std::string key = lightMapKey(scene.volume, scene, int(i));
+      const std::string key = lightMapKey(volumeKey, scene, int(i));
       auto it = maps_.begin();
       while (it != maps_.end() && it->key != key) ++it;
       if (it == maps_.end()) {
         result.afmCacheHit = false;
-        it = maps_.insert(maps_.begin(), {key, renderer_->buildLightMap(volume, scene, int(i), result.times)});
+        it = maps_.insert(maps_.begin(), {key, renderer_->buildLightMap(mapVolume, scene, int(i), result.times)});
       } else {
         maps_.splice(maps_.begin(), maps_, it);  // most recently used; list nodes never move
       }

@@ -18,6 +18,7 @@
 
 #include "egl_context.h"
 #include "error.h"
+#include "level_of_detail.h"
 #include "renderer.h"
 #include "store.h"
 
@@ -27,6 +28,7 @@ struct RenderResult {
   Image image;
   PassTimes times;
   bool afmCacheHit = false;  // every light map the scene needed was cached
+  int level = 0;             // the volume's level of detail
 };
 
 struct RenderStats {
@@ -65,7 +67,14 @@ class RenderService {
 
   void run();
   RenderResult render(const Scene& scene);
-  const GpuVolume& residentVolume(const Scene& scene, PassTimes& times);
+  // The scene's volume at the level of detail its view wants, and (for maps, when the view's
+  // level is coarser) at the base level the maps read; gives a scene without a camera the
+  // framing of level 0. Both stay resident until the next call.
+  struct Resident {
+    const GpuVolume* view;
+    const GpuVolume* base;  // null: the maps read `view`
+  };
+  Resident residentVolumes(Scene& scene, PassTimes& times);
 
   const VolumeStore& store_;
   const std::size_t capacity_;
@@ -84,7 +93,9 @@ class RenderService {
   // Render thread only.
   std::unique_ptr<EglContext> context_;
   std::unique_ptr<Renderer> renderer_;
-  std::list<ResidentVolume> volumes_;  // most recent first
+  std::list<ResidentVolume> volumes_;  // most recent first, by volume, grids and level
+  std::map<std::string, VolumeShape> shapes_;  // level 0's box, by volume and grids
+  std::map<std::string, int> bases_;           // the level that fits the budget, by volume and grids
   std::list<CachedMap> maps_;          // most recent first
   RenderStats stats_;                  // guarded by mutex_ when read from other threads
 

@@ -259,6 +259,7 @@ void addRoutes(httplib::Server& server, const ServerConfig& config, VolumeStore&
     res.set_header("Server-Timing", timing);
     const bool mapped = parsed.method == Method::Afm && !parsed.lights.empty();  // else no map exists
     res.set_header("X-Haze-AFM-Cache", !mapped ? "none" : result.afmCacheHit ? "hit" : "miss");
+    res.set_header("X-Haze-Level", std::to_string(result.level));
     res.set_header("X-Haze-Volume", parsed.volume);
     const Output& out = parsed.output;
     std::vector<unsigned char> bytes = encodeImage(result.image, out);

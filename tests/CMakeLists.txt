@@ -15,6 +15,8 @@ foreach(suite scene loader analytic afm_vs_dual stability golden leave_out spars
   gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+target_link_libraries(test_sparse PRIVATE haze_cloud_bank)
+
 # A compile-time check: the renderer's public headers are GL-free (gl_free_check.cpp).
 add_library(gl_free_check OBJECT gl_free_check.cpp)
 target_link_libraries(gl_free_check PRIVATE haze_renderer haze_options)

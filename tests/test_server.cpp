@@ -257,6 +257,37 @@ TEST(Server, RendersPngAndExrWithTimingsAndTheAfmCache) {
   EXPECT_NE(metrics->body.find("haze_stored_volumes 1"), std::string::npos);
 }
 
+// The level of detail a render used comes back in X-Haze-Level; a coarser level than the file's
+// shows its coarsening as a `lod` pass; each level is a resident volume of its own.
+TEST(Server, TheLevelOfDetailIsReported) {
+  Server server;
+  auto c = server.client();
+  ASSERT_EQ(upload(c, kTorus)->status, 201);
+  json scene = smallScene();
+  auto automatic = render(c, scene);
+  ASSERT_EQ(automatic->status, 200) << automatic->body;
+  const std::string level = automatic->get_header_value("X-Haze-Level");
+  EXPECT_TRUE(level == "0" || level == "1" || level == "2") << level;
+  scene["quality"] = {{"preset", "draft"}, {"lod", 2}};
+  auto coarse = render(c, scene);
+  ASSERT_EQ(coarse->status, 200) << coarse->body;
+  EXPECT_EQ(coarse->get_header_value("X-Haze-Level"), "2");
+  EXPECT_NE(coarse->get_header_value("Server-Timing").find("lod;dur="), std::string::npos);
+  scene["quality"]["lod"] = 0;
+  auto fine = render(c, scene);
+  EXPECT_EQ(fine->get_header_value("X-Haze-Level"), "0");
+  EXPECT_EQ(fine->get_header_value("Server-Timing").find("lod;dur="), std::string::npos);
+  EXPECT_NE(fine->body, coarse->body);
+  auto again = render(c, scene);
+  EXPECT_EQ(again->get_header_value("Server-Timing").find("load;dur="), std::string::npos) << "level 0 stays resident";
+  scene["quality"]["lod"] = "fine";
+  auto bad = render(c, scene);
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_EQ(errorOf(bad)["field"], "quality.lod");
+  auto metrics = c.Get("/metrics");
+  EXPECT_EQ(metrics->body.find("haze_gpu_volume_bytes 0\n"), std::string::npos) << metrics->body;
+}
+
 TEST(Server, ErrorsAreJsonWithTheStatusAndTheField) {
   Server server({"--max-json-kb", "1", "--max-upload-mb", "1"});
   auto c = server.client();

@@ -13,11 +13,13 @@
 #include "egl_context.h"
 #include "error.h"
 #include "image_metrics.h"
+#include "level_of_detail.h"
 #include "renderer.h"
 
 int main(int argc, char** argv) {
   std::string sceneFile, outFile;
   bool stats = false, compareDual = false;
+  std::uint64_t gpuVolumeBytes = haze::kDefaultGpuVolumeBytes;
   haze::CommandLine options("haze-render");
   options.operand("SCENE.json", "the scene (docs/SCENE.md); a relative volume path is relative to it",
                   haze::text(sceneFile));
@@ -27,6 +29,10 @@ int main(int argc, char** argv) {
                           "map parameters, what the march did, image size", stats);
   options.flag("--compare-dual", "with --stats: add the image's error against method dual at the same quality",
                compareDual);
+  options.value("--gpu-volume-mb", "MB",
+                "GPU memory the volume may take (default " + std::to_string(haze::kDefaultGpuVolumeBytes >> 20) +
+                    "); a volume over it\nrenders at a coarser level of detail",
+                haze::positive(gpuVolumeBytes, 1ull << 20), "HAZE_GPU_VOLUME_MB");
   options.notes("exit status: 0 rendered; 1 no usable GPU/GL or an internal failure; 2 bad usage, scene or volume.\n"
                 "HAZE_EGL_PLATFORM=device|surfaceless forces an EGL platform.\n");
   if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
@@ -54,15 +60,27 @@ int main(int argc, char** argv) {
                                            scene.emission ? scene.emission->grid : "");
     double loadMs = loadClock.ms();
     for (const auto& warning : volume.warnings) std::cerr << "haze-render: warning: " << warning << "\n";
+    // The level of detail: chosen on level 0's box, which also frames a scene without a camera.
+    const haze::VolumeShape shape = haze::shapeOf(volume);
+    scene.camera = haze::sceneCamera(scene, shape);
+    haze::Stopwatch lodClock;
+    haze::RenderLevels levels = haze::renderLevels(std::move(volume), haze::wantedLevel(shape, scene), gpuVolumeBytes);
+    double lodMs = lodClock.ms();
+    const haze::Volume& viewed = levels.forView();
 
     haze::EglContext context;
     haze::Renderer renderer;
     haze::PassTimes times;
     times.add("load", loadMs);
+    if (viewed.level > 0) times.add("lod", lodMs);
     haze::Stopwatch uploadClock;
-    haze::GpuVolume gpuVolume = renderer.upload(volume);
+    // The maps read the base level; the camera pass a coarser one when the view asks for it.
+    const bool maps = scene.method == haze::Method::Afm && !scene.lights.empty();
+    std::optional<haze::GpuVolume> base;
+    if (!levels.view || maps) base = renderer.upload(levels.base);
+    haze::GpuVolume gpuVolume = levels.view ? renderer.upload(*levels.view) : *base;
     times.add("upload", uploadClock.ms());
-    haze::Image image = renderer.renderScene(gpuVolume, scene, times);
+    haze::Image image = renderer.renderScene(gpuVolume, scene, times, levels.view && maps ? &*base : nullptr);
     haze::Stopwatch encodeClock;
     haze::writeFile(outPath, haze::encodeImage(image, scene.output));
     times.add("encode", encodeClock.ms());
@@ -85,11 +103,16 @@ int main(int argc, char** argv) {
                      {"samples", times.march.samples}, {"empty_skips", times.march.emptySkips},
                      {"early_stops", times.march.earlyStops}, {"surfaces", times.march.surfaces}}},
           {"image", {{"width", image.width}, {"height", image.height}, {"format", scene.output.format}}},
-          {"volume", {{"grid", volume.gridName},
-                      {"dims", {volume.dims.x, volume.dims.y, volume.dims.z}},
-                      {"active_voxels", volume.activeVoxels},
-                      {"max_density", volume.maxDensity},
-                      {"max_emission", volume.maxEmission}}},
+          {"volume", {{"grid", viewed.gridName},
+                      {"level", viewed.level},
+                      {"map_level", levels.base.level},
+                      {"voxel_world", viewed.voxelWorld()},
+                      {"layout", gpuVolume.sparse ? "sparse" : "dense"},
+                      {"gpu_bytes", gpuVolume.bytes},
+                      {"dims", {viewed.dims.x, viewed.dims.y, viewed.dims.z}},
+                      {"active_voxels", viewed.activeVoxels},
+                      {"max_density", viewed.maxDensity},
+                      {"max_emission", viewed.maxEmission}}},
           {"gpu", {{"platform", context.info().platform}, {"renderer", context.info().renderer},
                    {"version", context.info().version}}},
       };
@@ -97,7 +120,7 @@ int main(int argc, char** argv) {
         haze::Scene dual = scene;
         dual.method = haze::Method::Dual;
         haze::PassTimes dualTimes;
-        haze::Image reference = renderer.renderScene(gpuVolume, dual, dualTimes);
+        haze::Image reference = renderer.renderScene(gpuVolume, dual, dualTimes);  // marches the view's level
         double psnr = haze::psnr8bit(image, reference, scene.output.exposure);
         out["compare_dual"] = {{"relative_rmse", haze::relativeRmse(image, reference)},
                                {"max_abs", haze::maxAbsDifference(image, reference)},

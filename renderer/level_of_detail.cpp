@@ -1,0 +1,58 @@
+// Level-of-detail choice; see level_of_detail.h.
+#include "level_of_detail.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "renderer.h"
+
+namespace haze {
+
+VolumeShape shapeOf(const Volume& level0) {
+  VolumeShape shape;
+  std::tie(shape.worldMin, shape.worldMax) = level0.worldBounds();
+  shape.voxelWorld = level0.voxelWorld();
+  return shape;
+}
+
+Camera sceneCamera(const Scene& scene, const VolumeShape& shape) {
+  return scene.camera ? *scene.camera : frameCamera(shape.worldMin, shape.worldMax);
+}
+
+int wantedLevel(const VolumeShape& shape, const Scene& scene) {
+  if (scene.quality.lod != Quality::kAutoLevel) return scene.quality.lod;
+  const Camera camera = sceneCamera(scene, shape);
+  const glm::dvec3 nearest = glm::clamp(camera.position, shape.worldMin, shape.worldMax);
+  const double distance = glm::length(camera.position - nearest);
+  const double pixelAngle = 2 * std::tan(glm::radians(camera.fovYDeg) / 2) / scene.output.height;
+  const double footprint = distance * pixelAngle;
+  const double ratio = footprint / (shape.voxelWorld * scene.quality.pixelVoxels);
+  if (!(ratio >= 2)) return 0;
+  return std::min(Quality::kMaxLevel, int(std::floor(std::log2(ratio))));
+}
+
+std::uint64_t gpuBytesEstimate(const Volume& volume) {
+  const std::uint64_t grids = volume.emits() ? 2 : 1;
+  const glm::u64vec3 dims(volume.dims);
+  const std::uint64_t dense = dims.x * dims.y * dims.z * sizeof(float) * grids;
+  const std::uint64_t table = BrickGrid::indexBytes(volume.dims) * 2;  // 8 bytes a block
+  if (glm::all(glm::lessThanEqual(volume.dims, glm::ivec3(2048))) && dense <= kDenseLayoutMaxBytes) return dense + table;
+  const std::uint64_t bricks = volume.density.brickCount() + volume.emission.brickCount() + 1;
+  return bricks * (kBrick + 1) * (kBrick + 1) * (kBrick + 1) * sizeof(float) * grids + table;
+}
+
+Volume coarsenTo(Volume volume, int level, std::uint64_t gpuBudgetBytes) {
+  while (volume.level < Quality::kMaxLevel &&
+         (volume.level < level || gpuBytesEstimate(volume) > gpuBudgetBytes))
+    volume = coarserLevel(volume);
+  return volume;
+}
+
+RenderLevels renderLevels(Volume level0, int wantedViewLevel, std::uint64_t gpuBudgetBytes) {
+  RenderLevels levels{coarsenTo(std::move(level0), 0, gpuBudgetBytes), std::nullopt};
+  if (wantedViewLevel > levels.base.level)
+    levels.view = coarsenTo(coarserLevel(levels.base), wantedViewLevel, gpuBudgetBytes);
+  return levels;
+}
+
+}  // namespace haze

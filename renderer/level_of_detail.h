@@ -1,0 +1,49 @@
+// Levels of detail: which level of a volume a render uses (docs/RENDERING.md, "Levels of
+// detail"). Level L averages (2^L)^3 voxels of the file's grid (coarserLevel). The light maps
+// are built on the base level, the finest that fits the GPU memory budget, so a camera move
+// never changes a map; the camera pass marches the coarsest level its pixels cannot resolve.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "scene.h"
+#include "volume.h"
+
+namespace haze {
+
+// The GPU memory a volume may take unless configured (HAZE_GPU_VOLUME_MB).
+inline constexpr std::uint64_t kDefaultGpuVolumeBytes = 2048ull << 20;
+
+// What the choice needs of a volume's level 0.
+struct VolumeShape {
+  glm::dvec3 worldMin{0}, worldMax{0};
+  double voxelWorld = 1;  // the longest voxel edge, world units
+};
+VolumeShape shapeOf(const Volume& level0);
+
+// The camera a scene without one gets: framed on the level-0 box, the same at every level.
+Camera sceneCamera(const Scene& scene, const VolumeShape& shape);
+
+// quality.lod when the scene gives one; else the coarsest level whose voxel edge is at most
+// 1 / quality.pixelVoxels of a pixel's footprint where the view meets the box (0 from inside it).
+int wantedLevel(const VolumeShape& shape, const Scene& scene);
+
+// What a level takes on the GPU as Renderer::upload lays it out (dense when the box fits 2048
+// voxels a side and kDenseLayoutMaxBytes, else the brick atlas), estimated from its bricks.
+std::uint64_t gpuBytesEstimate(const Volume& volume);
+
+// `volume` coarsened to `level`, then further while gpuBytesEstimate exceeds `gpuBudgetBytes`
+// (and the level is under Quality::kMaxLevel).
+Volume coarsenTo(Volume volume, int level, std::uint64_t gpuBudgetBytes);
+
+// A volume's two levels for a render: `base` for the light maps, `view` (when coarser than
+// base) for the camera pass.
+struct RenderLevels {
+  Volume base;
+  std::optional<Volume> view;
+  const Volume& forView() const { return view ? *view : base; }
+};
+RenderLevels renderLevels(Volume level0, int wantedViewLevel, std::uint64_t gpuBudgetBytes);
+
+}  // namespace haze
