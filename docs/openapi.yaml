@@ -67,6 +67,7 @@ components:
       headers:
         Server-Timing: {schema: {type: string}, description: "each pass that ran with its milliseconds, e.g. light_map_0;dur=12.5, camera;dur=40.1"}
         X-Haze-AFM-Cache: {schema: {type: string, enum: [hit, miss, none]}, description: "none: the render needed no map (dual, or no lights)"}
+        X-Haze-Level: {schema: {type: integer, minimum: 0}, description: "the level of detail the camera pass marched (0: the file's voxels)"}
       content:
         image/png: {schema: {type: string, format: binary}}
         image/x-exr: {schema: {type: string, format: binary}}
