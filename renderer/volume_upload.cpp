@@ -155,12 +155,13 @@ GpuVolume Renderer::upload(const Volume& volume) const {
       if (emits) uploadBox(textures->emission, at, slabTexels, slabEmission.data());
       slabFirst = slots;
     };
+    // Atlas bricks no block points to (after the last) keep whatever the slab held before.
+    if (gpu.sparse) {
+      slabDensity.resize(std::size_t(slabTexels.x) * slabTexels.y * slabTexels.z);
+      if (emits) slabEmission.resize(slabDensity.size());
+    }
     auto newSlot = [&](const float* density, const float* emission) {
-      if (slots % slabSlots == 0) {
-        flushSlab();
-        slabDensity.assign(std::size_t(slabTexels.x) * slabTexels.y * slabTexels.z, 0.0f);
-        if (emits) slabEmission.assign(slabDensity.size(), 0.0f);
-      }
+      if (slots % slabSlots == 0) flushSlab();
       const std::uint32_t slot = slots++;
       const glm::ivec3 inSlab(int(slot % atlas.x), int(slot / atlas.x % atlas.y), 0);
       for (int z = 0; z < kAtlasBrick; ++z)

@@ -1,6 +1,8 @@
 // The child-process reader of .vdb files; see inspect.h.
 #include "inspect.h"
 
+#include <algorithm>
+
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -44,8 +46,20 @@ std::filesystem::path defaultInspector() {
   return (error ? std::filesystem::path(".") : self.parent_path()) / "haze-inspect";
 }
 
+InspectLimits InspectLimits::forFile(std::uint64_t fileBytes) const {
+  InspectLimits scaled = *this;
+  const int extraSeconds = int(std::min<std::uint64_t>(fileBytes / (16ull << 20), 1u << 20));
+  scaled.cpuSeconds += extraSeconds;
+  scaled.wallSeconds += extraSeconds;
+  scaled.addressSpaceBytes += 8 * fileBytes;
+  return scaled;
+}
+
 nlohmann::json inspectVolume(const std::filesystem::path& inspector, const std::filesystem::path& file,
-                             const InspectLimits& limits) {
+                             const InspectLimits& fileLimits) {
+  std::error_code sizeError;
+  const std::uint64_t fileBytes = std::filesystem::file_size(file, sizeError);
+  const InspectLimits limits = fileLimits.forFile(sizeError ? 0 : fileBytes);
   int out[2];
   if (::pipe2(out, O_CLOEXEC) != 0) throw Error(ErrorCode::Internal, "", "cannot create a pipe for haze-inspect");
   const pid_t child = ::fork();

@@ -13,11 +13,15 @@
 
 namespace haze {
 
-// Defaults: a hostile upload is answered within 10 s; a 1 GiB dense volume still fits.
+// Defaults: a small hostile upload is answered within 10 s. Big files get more, in proportion
+// (forFile): reading a 331 MB file of 82 M voxels took 8.2 s of CPU and 1.4 GB here.
 struct InspectLimits {
   int cpuSeconds = 8;
   int wallSeconds = 9;
   std::uint64_t addressSpaceBytes = 2ull << 30;
+  // These limits plus 1 s of CPU (and of wall clock) per 16 MiB of the file and 8 bytes of
+  // address space per byte of it.
+  InspectLimits forFile(std::uint64_t fileBytes) const;
 };
 
 // The description of `file` (describeVolume's JSON), read by `inspector` (the haze-inspect

@@ -21,7 +21,7 @@ expect() {  # expect STATUS MESSAGE_PART PROGRAM ARGS...: the exit status and a 
   fi
 }
 
-for program in haze haze-render haze-server haze-bench haze-stability haze-sweep; do
+for program in haze haze-render haze-server haze-bench haze-stability haze-sweep haze-cloudbank; do
   expect 0 "usage: $program [options]" "$program" --help
   expect 0 "  -h, --help" "$program" -h
   expect 2 "$program: unknown option '--foo'" "$program" x.csv --foo
@@ -32,6 +32,9 @@ expect 2 "haze-render: missing -o OUT" haze-render scene.json
 expect 2 "haze-render: missing SCENE.json" haze-render -o out.png
 expect 2 "haze-render: unexpected argument 'b.json'" haze-render a.json b.json -o out.png
 expect 2 "haze-render: --compare-dual: needs --stats" haze-render scene.json -o out.png --compare-dual
+expect 2 "haze-render: --gpu-volume-mb: must be a positive integer" haze-render scene.json -o out.png --gpu-volume-mb 0
+expect 2 "haze-cloudbank: missing OUT.vdb" haze-cloudbank
+expect 2 "haze-cloudbank: --clouds: must be a positive integer" haze-cloudbank out.vdb --clouds -3
 
 expect 2 "haze: missing COMMAND" haze
 expect 2 "haze: unknown command 'fly'" haze fly

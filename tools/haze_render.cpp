@@ -108,6 +108,7 @@ int main(int argc, char** argv) {
                       {"map_level", levels.base.level},
                       {"voxel_world", viewed.voxelWorld()},
                       {"layout", gpuVolume.sparse ? "sparse" : "dense"},
+                      {"brick_bytes", viewed.bytes()},
                       {"gpu_bytes", gpuVolume.bytes},
                       {"dims", {viewed.dims.x, viewed.dims.y, viewed.dims.z}},
                       {"active_voxels", viewed.activeVoxels},
