@@ -48,11 +48,24 @@ Volume coarsenTo(Volume volume, int level, std::uint64_t gpuBudgetBytes) {
   return volume;
 }
 
-RenderLevels renderLevels(Volume level0, int wantedViewLevel, std::uint64_t gpuBudgetBytes) {
-  RenderLevels levels{coarsenTo(std::move(level0), 0, gpuBudgetBytes), std::nullopt};
-  if (wantedViewLevel > levels.base.level)
-    levels.view = coarsenTo(coarserLevel(levels.base), wantedViewLevel, gpuBudgetBytes);
-  return levels;
+int mapLevel(const VolumeShape& shape, const Scene& scene, int index, int baseLevel) {
+  if (scene.lights[index].type != LightType::Directional) return baseLevel;
+  const glm::dvec3 extent = shape.worldMax - shape.worldMin;
+  const double texel = std::max({extent.x, extent.y, extent.z}) / scene.quality.mapSize;
+  const double ratio = texel / (shape.voxelWorld * scene.quality.pixelVoxels);
+  const int level = ratio >= 2 ? std::min(Quality::kMaxLevel, int(std::floor(std::log2(ratio)))) : 0;
+  return std::max(level, baseLevel);
+}
+
+std::map<int, Volume> coarsenLevels(Volume finest, const std::set<int>& levels, std::uint64_t gpuBudgetBytes) {
+  std::map<int, Volume> out;
+  const Volume* previous = nullptr;
+  for (int level : levels) {
+    Volume volume = previous ? coarsenTo(coarserLevel(*previous), level, gpuBudgetBytes)
+                             : coarsenTo(std::move(finest), level, gpuBudgetBytes);
+    previous = &(out[level] = std::move(volume));
+  }
+  return out;
 }
 
 }  // namespace haze

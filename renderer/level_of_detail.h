@@ -1,11 +1,12 @@
 // Levels of detail: which level of a volume a render uses (docs/RENDERING.md, "Levels of
-// detail"). Level L averages (2^L)^3 voxels of the file's grid (coarserLevel). The light maps
-// are built on the base level, the finest that fits the GPU memory budget, so a camera move
-// never changes a map; the camera pass marches the coarsest level its pixels cannot resolve.
+// detail"). Level L averages (2^L)^3 voxels of the file's grid (coarserLevel). The camera pass
+// marches the coarsest level its pixels cannot resolve, each light map the coarsest its texels
+// cannot; none finer than the base level, the finest that fits the GPU memory budget.
 #pragma once
 
 #include <cstdint>
-#include <optional>
+#include <map>
+#include <set>
 
 #include "scene.h"
 #include "volume.h"
@@ -37,13 +38,15 @@ std::uint64_t gpuBytesEstimate(const Volume& volume);
 // (and the level is under Quality::kMaxLevel).
 Volume coarsenTo(Volume volume, int level, std::uint64_t gpuBudgetBytes);
 
-// A volume's two levels for a render: `base` for the light maps, `view` (when coarser than
-// base) for the camera pass.
-struct RenderLevels {
-  Volume base;
-  std::optional<Volume> view;
-  const Volume& forView() const { return view ? *view : base; }
-};
-RenderLevels renderLevels(Volume level0, int wantedViewLevel, std::uint64_t gpuBudgetBytes);
+// The level light `index`'s map reads, never finer than `baseLevel` (the finest that fits the
+// budget): for a sun, the coarsest level whose voxels fit quality.pixelVoxels times across a
+// texel (the box's longest world extent over map_size); for a point or spot light the base
+// level, since its texels shrink toward the light. It depends only on what the map's cache key
+// holds, so a camera move never changes it.
+int mapLevel(const VolumeShape& shape, const Scene& scene, int index, int baseLevel);
+
+// The levels `finest` is coarsened to, each from the one before (`levels` all at least
+// finest.level).
+std::map<int, Volume> coarsenLevels(Volume finest, const std::set<int>& levels, std::uint64_t gpuBudgetBytes);
 
 }  // namespace haze

@@ -99,13 +99,13 @@ void Renderer::clearErrors() const {
 }
 
 Image Renderer::renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times,
-                            const GpuVolume* mapVolume) const {
+                            const std::vector<const GpuVolume*>& mapVolumes) const {
   checkMapsFit(volume, scene);
   std::vector<LightMap> maps;
   std::vector<const LightMap*> pointers;
   if (scene.method == Method::Afm) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i)
-      maps.push_back(buildLightMap(mapVolume ? *mapVolume : volume, scene, int(i), times));
+      maps.push_back(buildLightMap(i < mapVolumes.size() ? *mapVolumes[i] : volume, scene, int(i), times));
     for (const auto& m : maps) pointers.push_back(&m);
   }
   return render(volume, scene, pointers, times);

@@ -153,10 +153,10 @@ class Renderer {
   // `maps` holds one map per scene light for Method::Afm and is ignored for Method::Dual.
   Image render(const GpuVolume& volume, const Scene& scene, const std::vector<const LightMap*>& maps,
                PassTimes& times) const;
-  // Builds whatever maps the method needs, then renders. The maps are built on `mapVolume`
-  // when given: another level of detail of the same volume (level_of_detail.h).
+  // Builds whatever maps the method needs, then renders. Light i's map is built on
+  // mapVolumes[i] when given: another level of detail of the same volume (level_of_detail.h).
   Image renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times,
-                    const GpuVolume* mapVolume = nullptr) const;
+                    const std::vector<const GpuVolume*>& mapVolumes = {}) const;
   // Throws Error(InvalidScene, "lights") when the scene's maps cannot all be bound in one
   // render on this GPU (the camera pass stacks every light's map layers in one texture), so a
   // caller can refuse before building any map.

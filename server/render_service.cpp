@@ -1,7 +1,9 @@
 // The render thread and its caches; see render_service.h.
 #include "render_service.h"
 
+#include <algorithm>
 #include <iostream>
+#include <set>
 
 #include "error.h"
 
@@ -94,58 +96,54 @@ RenderService::Resident RenderService::residentVolumes(Scene& scene, PassTimes& 
       throw Error(e.code(), e.subject() == file ? "volume" : e.subject(), message);
     }
     times.add("load", loadClock.ms());
+    loaded = coarsenTo(std::move(*loaded), 0, gpuVolumeBytes_);  // the base level: the finest that fits
   };
-  // The level of detail is chosen on level 0's box, which also frames a scene without a camera.
+  // The levels are chosen on level 0's box, which also frames a scene without a camera.
   auto shape = shapes_.find(key);
   if (shape == shapes_.end()) {
     load();
-    shape = shapes_.emplace(key, shapeOf(*loaded)).first;
+    shape = shapes_.emplace(key, Shape{shapeOf(*loaded), loaded->level}).first;
   }
-  scene.camera = sceneCamera(scene, shape->second);
-  const int wanted = wantedLevel(shape->second, scene);
-  const bool maps = scene.method == Method::Afm && !scene.lights.empty();
-  auto find = [&](const std::string& levelKey) -> ResidentVolume* {
-    for (auto it = volumes_.begin(); it != volumes_.end(); ++it)
-      if (it->key == levelKey) {
-        volumes_.splice(volumes_.begin(), volumes_, it);
-        return &volumes_.front();
-      }
-    return nullptr;
-  };
-  // The base level (the maps') is known once the volume was coarsened to fit; the view's
-  // level is at least the base's.
-  auto base = bases_.find(key);
-  ResidentVolume* baseVolume = base != bases_.end() && maps ? find(key + "|" + std::to_string(base->second)) : nullptr;
-  ResidentVolume* viewVolume = base != bases_.end() ? find(key + "|" + std::to_string(std::max(wanted, base->second))) : nullptr;
-  if (viewVolume && (baseVolume || !maps)) return {&viewVolume->volume, baseVolume ? &baseVolume->volume : nullptr};
+  scene.camera = sceneCamera(scene, shape->second.box);
+  const int base = shape->second.baseLevel;
+  Resident resident;
+  resident.viewLevel = std::max(wantedLevel(shape->second.box, scene), base);
+  if (scene.method == Method::Afm)
+    for (int i = 0; i < int(scene.lights.size()); ++i) resident.mapLevels.push_back(mapLevel(shape->second.box, scene, i, base));
+  std::set<int> needed(resident.mapLevels.begin(), resident.mapLevels.end());
+  needed.insert(resident.viewLevel);
 
-  if (!loaded) load();
-  Stopwatch lodClock;
-  RenderLevels levels = renderLevels(std::move(*loaded), wanted, gpuVolumeBytes_);
-  if (levels.forView().level > 0) times.add("lod", lodClock.ms());
-  bases_[key] = levels.base.level;
-  Stopwatch uploadClock;
-  auto add = [&](const Volume& volume) {
-    volumes_.push_front({key + "|" + std::to_string(volume.level), renderer_->upload(volume)});
-    std::lock_guard lock(mutex_);
-    stats_.volumeLoads++;
-    stats_.volumeBytes += volumes_.front().volume.bytes;
-    return &volumes_.front();
-  };
-  // Found entries stay valid: std::list nodes never move.
-  if (!levels.view || maps) baseVolume = find(key + "|" + std::to_string(levels.base.level));
-  if ((!levels.view || maps) && !baseVolume) baseVolume = add(levels.base);
-  viewVolume = levels.view ? find(key + "|" + std::to_string(levels.view->level)) : baseVolume;
-  if (!viewVolume) viewVolume = add(*levels.view);
-  times.add("upload", uploadClock.ms());
-  // Over the budget, the least recently used volumes go, never the two this render holds.
+  std::set<int> missing;
+  for (int level : needed) {
+    auto it = std::find_if(volumes_.begin(), volumes_.end(),
+                           [&](const ResidentVolume& r) { return r.key == key && r.volume.level == level; });
+    if (it == volumes_.end()) missing.insert(level);
+    else volumes_.splice(volumes_.begin(), volumes_, it);  // most recent first; list nodes never move
+    if (it != volumes_.end()) resident.levels[level] = &it->volume;
+  }
+  if (!missing.empty()) {
+    if (!loaded) load();
+    Stopwatch lodClock;
+    std::map<int, Volume> levels = coarsenLevels(std::move(*loaded), missing, gpuVolumeBytes_);
+    if (*missing.rbegin() > 0) times.add("lod", lodClock.ms());
+    Stopwatch uploadClock;
+    for (const auto& [level, volume] : levels) {
+      volumes_.push_front({key, renderer_->upload(volume)});
+      resident.levels[level] = &volumes_.front().volume;
+      std::lock_guard lock(mutex_);
+      stats_.volumeLoads++;
+      stats_.volumeBytes += volumes_.front().volume.bytes;
+    }
+    times.add("upload", uploadClock.ms());
+  }
+  // Over the budget, the least recently used volumes go, never those this render holds.
   std::lock_guard lock(mutex_);
-  while (stats_.volumeBytes > gpuVolumeBytes_ && volumes_.size() > 2) {
+  while (stats_.volumeBytes > gpuVolumeBytes_ && volumes_.size() > needed.size()) {
     stats_.volumeBytes -= volumes_.back().volume.bytes;
     stats_.volumeEvictions++;
     volumes_.pop_back();
   }
-  return {&viewVolume->volume, maps && levels.view ? &baseVolume->volume : nullptr};
+  return resident;
 }
 
 RenderResult RenderService::render(const Scene& requested) {
@@ -153,21 +151,20 @@ RenderResult RenderService::render(const Scene& requested) {
   RenderResult result;
   Scene scene = requested;  // residentVolumes frames a scene without a camera
   const Resident resident = residentVolumes(scene, result.times);
-  const GpuVolume& volume = *resident.view;
-  const GpuVolume& mapVolume = resident.base ? *resident.base : volume;
-  result.level = volume.level;
-  // A map depends on its level's voxels.
-  const std::string volumeKey = scene.volume + "|level " + std::to_string(mapVolume.level);
+  const GpuVolume& volume = *resident.levels.at(resident.viewLevel);
+  result.level = resident.viewLevel;
   std::vector<const LightMap*> maps;
   result.afmCacheHit = true;
   renderer_->checkMapsFit(volume, scene);
   if (scene.method == Method::Afm) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
-      const std::string key = lightMapKey(volumeKey, scene, int(i));
+      // A map depends on its level's voxels.
+      const std::string key = lightMapKey(scene.volume + "|level " + std::to_string(resident.mapLevels[i]), scene, int(i));
       auto it = maps_.begin();
       while (it != maps_.end() && it->key != key) ++it;
       if (it == maps_.end()) {
         result.afmCacheHit = false;
+        const GpuVolume& mapVolume = *resident.levels.at(resident.mapLevels[i]);
         it = maps_.insert(maps_.begin(), {key, renderer_->buildLightMap(mapVolume, scene, int(i), result.times)});
       } else {
         maps_.splice(maps_.begin(), maps_, it);  // most recently used; list nodes never move

@@ -67,12 +67,13 @@ class RenderService {
 
   void run();
   RenderResult render(const Scene& scene);
-  // The scene's volume at the level of detail its view wants, and (for maps, when the view's
-  // level is coarser) at the base level the maps read; gives a scene without a camera the
-  // framing of level 0. Both stay resident until the next call.
+  // The scene's volume at the levels of detail its view and its light maps read
+  // (level_of_detail.h), resident until the next call; gives a scene without a camera the
+  // framing of level 0.
   struct Resident {
-    const GpuVolume* view;
-    const GpuVolume* base;  // null: the maps read `view`
+    int viewLevel = 0;
+    std::vector<int> mapLevels;                    // per light, afm only
+    std::map<int, const GpuVolume*> levels;
   };
   Resident residentVolumes(Scene& scene, PassTimes& times);
 
@@ -93,9 +94,12 @@ class RenderService {
   // Render thread only.
   std::unique_ptr<EglContext> context_;
   std::unique_ptr<Renderer> renderer_;
-  std::list<ResidentVolume> volumes_;  // most recent first, by volume, grids and level
-  std::map<std::string, VolumeShape> shapes_;  // level 0's box, by volume and grids
-  std::map<std::string, int> bases_;           // the level that fits the budget, by volume and grids
+  std::list<ResidentVolume> volumes_;  // most recent first; key: volume and grids, then the level
+  struct Shape {
+    VolumeShape box;  // level 0's
+    int baseLevel;    // the finest level that fits the budget
+  };
+  std::map<std::string, Shape> shapes_;  // by volume and grids
   std::list<CachedMap> maps_;          // most recent first
   RenderStats stats_;                  // guarded by mutex_ when read from other threads
 

@@ -181,6 +181,29 @@ TEST(LevelOfDetail, TheLevelFollowsThePixelFootprint) {
   EXPECT_EQ(wantedLevel(shape, scene), 5);
 }
 
+// A sun's map reads the level its texels resolve, whatever the camera; a point light's map the
+// base level; neither finer than the base.
+TEST(LevelOfDetail, AMapReadsTheLevelItsTexelsResolve) {
+  VolumeShape shape;
+  shape.worldMin = glm::dvec3(0);
+  shape.worldMax = glm::dvec3(3300, 300, 3300);
+  shape.voxelWorld = 1;
+  Scene scene = draftScene(320, 180);  // a 128^2 map: 26 voxels a texel, 2 of level 3's
+  Light point;
+  point.type = LightType::Point;
+  scene.lights.push_back(point);
+  EXPECT_EQ(mapLevel(shape, scene, 0, 0), 3);
+  EXPECT_EQ(mapLevel(shape, scene, 1, 0), 0);
+  EXPECT_EQ(mapLevel(shape, scene, 1, 2), 2);
+  Scene moved = scene;
+  moved.camera = Camera{};
+  moved.camera->position = {1e5, 0, 0};
+  EXPECT_EQ(mapLevel(shape, moved, 0, 0), 3);
+  scene.quality = qualityPreset("preview");  // 512^2: 6.4 voxels a texel, under 4 of level 1's
+  EXPECT_EQ(mapLevel(shape, scene, 0, 0), 0);
+  EXPECT_EQ(mapLevel(shape, scene, 0, 4), 4);
+}
+
 // Over the GPU budget, coarser levels are taken until the estimate fits.
 TEST(LevelOfDetail, AVolumeOverTheBudgetIsCoarsenedUntilItFits) {
   Volume fine = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
@@ -233,7 +256,7 @@ TEST(LevelOfDetail, TheChosenLevelIsAsCloseAsTheFullResolution) {
     fine.output.height *= 4;
     const Image reference = boxDownsample(renderer().renderScene(fullGpu, fine, times), 4);
     const Image oneRay = renderer().renderScene(fullGpu, scene, times);
-    const Image coarse = renderer().renderScene(renderer().upload(level), scene, times, &fullGpu);
+    const Image coarse = renderer().renderScene(renderer().upload(level), scene, times, {&fullGpu});
     const double fullError = relativeRmse(oneRay, reference), levelError = relativeRmse(coarse, reference);
     std::printf("level %d at %.0f%% of the framed distance: %.4f; level 0 with one ray a pixel: %.4f\n", l,
                 100 * glm::length(scene.camera->position - centre) / glm::length(framed.position - centre), levelError,

@@ -1,10 +1,13 @@
 // haze-render: renders one scene file locally to PNG or EXR, no server.
 // Exit codes: 0 rendered; 1 no GPU/GL or an internal failure; 2 bad usage, scene or volume.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -64,23 +67,30 @@ int main(int argc, char** argv) {
     const haze::VolumeShape shape = haze::shapeOf(volume);
     scene.camera = haze::sceneCamera(scene, shape);
     haze::Stopwatch lodClock;
-    haze::RenderLevels levels = haze::renderLevels(std::move(volume), haze::wantedLevel(shape, scene), gpuVolumeBytes);
+    haze::Volume base = haze::coarsenTo(std::move(volume), 0, gpuVolumeBytes);  // the finest that fits
+    const int viewLevel = std::max(haze::wantedLevel(shape, scene), base.level);
+    std::vector<int> mapLevels;
+    if (scene.method == haze::Method::Afm)
+      for (int i = 0; i < int(scene.lights.size()); ++i) mapLevels.push_back(haze::mapLevel(shape, scene, i, base.level));
+    std::set<int> needed(mapLevels.begin(), mapLevels.end());
+    needed.insert(viewLevel);
+    std::map<int, haze::Volume> levels = haze::coarsenLevels(std::move(base), needed, gpuVolumeBytes);
     double lodMs = lodClock.ms();
-    const haze::Volume& viewed = levels.forView();
+    const haze::Volume& viewed = levels.at(viewLevel);
 
     haze::EglContext context;
     haze::Renderer renderer;
     haze::PassTimes times;
     times.add("load", loadMs);
-    if (viewed.level > 0) times.add("lod", lodMs);
+    if (*needed.rbegin() > 0) times.add("lod", lodMs);
     haze::Stopwatch uploadClock;
-    // The maps read the base level; the camera pass a coarser one when the view asks for it.
-    const bool maps = scene.method == haze::Method::Afm && !scene.lights.empty();
-    std::optional<haze::GpuVolume> base;
-    if (!levels.view || maps) base = renderer.upload(levels.base);
-    haze::GpuVolume gpuVolume = levels.view ? renderer.upload(*levels.view) : *base;
+    std::map<int, haze::GpuVolume> resident;
+    for (const auto& [level, cpu] : levels) resident.emplace(level, renderer.upload(cpu));
     times.add("upload", uploadClock.ms());
-    haze::Image image = renderer.renderScene(gpuVolume, scene, times, levels.view && maps ? &*base : nullptr);
+    const haze::GpuVolume& gpuVolume = resident.at(viewLevel);
+    std::vector<const haze::GpuVolume*> mapVolumes;
+    for (int level : mapLevels) mapVolumes.push_back(&resident.at(level));
+    haze::Image image = renderer.renderScene(gpuVolume, scene, times, mapVolumes);
     haze::Stopwatch encodeClock;
     haze::writeFile(outPath, haze::encodeImage(image, scene.output));
     times.add("encode", encodeClock.ms());
@@ -105,7 +115,7 @@ int main(int argc, char** argv) {
           {"image", {{"width", image.width}, {"height", image.height}, {"format", scene.output.format}}},
           {"volume", {{"grid", viewed.gridName},
                       {"level", viewed.level},
-                      {"map_level", levels.base.level},
+                      {"map_levels", mapLevels},
                       {"voxel_world", viewed.voxelWorld()},
                       {"layout", gpuVolume.sparse ? "sparse" : "dense"},
                       {"brick_bytes", viewed.bytes()},
