@@ -124,6 +124,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "transparent", scene.output.transparent ? 1 : 0);
   set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
   set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
+  set(program, "minStepWorld", float(1e-6 * volume.diagonalWorld));
   set(program, "skipEmpty", tuning.skipEmpty ? 1 : 0);
   set(program, "earlyStop", tuning.earlyStop ? 1 : 0);
   // Emission: only where the scene asks for it and the volume carries the grid.
@@ -158,10 +159,13 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const long layers = scene.quality.coefficients / 4;
   const MapKind kind = scene.quality.map;
   const long lookupLoops = kind == MapKind::Dct ? 6 : kind == MapKind::Slices ? kKnotLayers : 2 + 5 * layers;
+  // A dual light march from a dense block first doubles its step up to 24 times (camera.comp).
   const long perStep = afm ? 1 + lightLoops * (lookupLoops + 4 + solidLoops)
-                           : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + solidLoops + 2);
+                           : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + 24 + solidLoops + 2);
   const int chunkIterations = int(std::max(1L, kLoopBudget / perStep));
-  const int maxIterations = 2 * scene.quality.viewSteps + 16;  // each iteration advances >= half a step
+  // Each iteration advances >= half a step, but for the retries of optically thick steps and
+  // the doublings after them (camera.comp): a ray dies within a few of those.
+  const int maxIterations = 2 * scene.quality.viewSteps + 80;
   const int chunks = (maxIterations + chunkIterations - 1) / chunkIterations;
   set(program, "chunkIterations", chunkIterations);
   // Tiles keep each dispatch short (GPU watchdogs) and let llvmpipe spread them over cores.

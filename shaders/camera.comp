@@ -29,6 +29,13 @@ uniform vec3 background;
 uniform int transparent;
 uniform float viewStepWorld;
 uniform float lightStepWorld;  // dual
+uniform float minStepWorld;    // the shortest step either march takes: 1e-6 of the box diagonal
+
+// A step whose optical depth would exceed STIFF_RETRY (a dense skin, a stiff medium) is taken
+// again, shorter: optical depth STIFF_TARGET at the extinction it found. The steps then grow
+// back by doubling. Ordinary volumes at the presets stay below it (the dense smoke reaches 13
+// at draft), so only stiff media pay for it.
+const float STIFF_RETRY = 16.0, STIFF_TARGET = 2.0;
 
 // Emission (SPEC §1): a second grid on the density's block, seen along the view ray only.
 layout(binding = EMISSION_BINDING) uniform sampler3D emissionTex;
@@ -148,14 +155,26 @@ float lightOpticalDepth(int i, vec3 x) {
   if (!(tEnd > tStart)) return 0.0;
   vec3 ov = (voxelFromLocal * vec4(x, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * toLight;
+  float tau = 0.0;
+  // From a dense block the first steps grow from one of optical depth STIFF_TARGET at the
+  // block's largest extinction, doubling up to the light step: a sample in a lit skin sees
+  // the thin layer between it and the light.
+  float sigmaMax = blockMaxSigma(ov + tStart * dv);
+  if (sigmaMax * lightStepWorld > STIFF_RETRY)
+    for (float h = max(STIFF_TARGET / sigmaMax, minStepWorld); h < lightStepWorld && tStart < tEnd && tau < TAU_MAX;
+         h *= 2.0) {
+      float step = min(h, tEnd - tStart);
+      tau += sigmaAtVoxel(ov + (tStart + 0.5 * step) * dv) * step;
+      tStart += step;
+    }
+  if (!(tEnd > tStart) || tau >= TAU_MAX) return min(tau, TAU_MAX);
   int steps = max(1, int(ceil((tEnd - tStart) / lightStepWorld)));
   float dt = (tEnd - tStart) / float(steps);
-  float tau = 0.0;
   // Four samples per iteration: llvmpipe's loop budget (see main) counts iterations.
   for (int m = 0; m < steps; m += 4)
     for (int j = 0; j < 4; ++j)
-      if (m + j < steps) tau += sigmaAtVoxel(ov + (tStart + (float(m + j) + 0.5) * dt) * dv);
-  return min(tau * dt, TAU_MAX);
+      if (m + j < steps) tau += sigmaAtVoxel(ov + (tStart + (float(m + j) + 0.5) * dt) * dv) * dt;
+  return min(tau, TAU_MAX);
 }
 
 float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
@@ -273,19 +292,26 @@ void main() {
   const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
   const float opaque = earlyStop == 1 ? 1e-4 : 0.0;
   uint sampleCount = 0u, skipCount = 0u;
+  float stepCap = viewStepWorld;  // below the view step after an optically thick step
   for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > opaque; ++iteration) {
-    float dt = min(viewStepWorld, sEnd - s);
+    float dt = min(stepCap, sEnd - s);
     vec3 mid = ov + (s + 0.5 * dt) * dv;
     // A step whose midpoint lies in an empty block would sample nothing: jump to the block's
     // exit instead. The exit lies beyond the midpoint, so every iteration advances >= dt / 2.
     if (skipEmpty == 1 && blockEntry(blockOf(mid)).x == 0u) {
       s = max(blockExit(ov, dv, mid), s + 0.5 * dt);
       haveStart = false;
+      stepCap = viewStepWorld;
       ++skipCount;
       continue;
     }
     ++sampleCount;
     float sigma = sigmaAtVoxel(mid);
+    if (sigma * dt > STIFF_RETRY && dt > 1.5 * minStepWorld) {
+      stepCap = max(STIFF_TARGET / sigma, minStepWorld);
+      continue;
+    }
+    stepCap = min(viewStepWorld, 2.0 * stepCap);
     // Emission over the step, exact for constant sigma and j: Tv j (1 - e^-sigma dt) / sigma.
     if (emissionMode != 0) radiance += viewT * emissionAt(mid) * (sigma > 0.0 ? oneMinusExp(sigma * dt) / sigma : dt);
     if (sigma <= 0.0) {

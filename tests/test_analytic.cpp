@@ -131,6 +131,24 @@ double slabError(const SlabCase& c, Method method, const Quality& quality) {
   return relative;
 }
 
+// A slab so dense that its lit skin is 10^-4 to 10^-7 of the step: every view ray sees a half
+// space, whose single scattering has a closed form whatever the density profile near the face
+// (both optical depths grow with the same tau(z)): albedo p E mu_l / (mu_l + mu_v), which
+// slabRadiance reaches as tauH grows. Dual meets it at every step count (the camera pass
+// retries optically thick steps shorter, the light march starts small in a dense block); the
+// map's own march resolves the skin only as light steps grow, so afm gets there at the most
+// steps (docs/STABILITY.md has its table).
+TEST(Analytic, StiffSlabConvergesToTheHalfSpaceValue) {
+  for (double sigma : {1e3, 1e5, 1e7}) {
+    for (int steps : {64, 256, 1024, 4096}) {
+      Quality q{"final", 128, 32, steps, steps};
+      EXPECT_LT(slabError({45, sigma, 0.0}, Method::Dual, q), 1e-3) << "sigma " << sigma << ", " << steps << " steps";
+    }
+    Quality most{"final", 128, 32, Limits::kMaxSteps, Limits::kMaxSteps};
+    EXPECT_LT(slabError({45, sigma, 0.0}, Method::Afm, most), 0.005) << "afm, sigma " << sigma;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Cases, SlabScattering,
                          testing::Values(SlabCase{0, 1.0, 0.0}, SlabCase{45, 0.5, 0.0}, SlabCase{60, 2.0, 0.3},
                                          SlabCase{30, 4.0, -0.5}));

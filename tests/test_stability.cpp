@@ -62,14 +62,13 @@ double checkBoth(const std::filesystem::path& file, Scene scene, const std::stri
 TEST(Stability, VeryDenseMedium) {
   Scene scene = smallScene();
   scene.densityScale = 1e4;
-  // Only the lit skin of the cube scatters, far thinner than a step: the coarse light march
-  // and the map's cut each approximate it differently, so only the check against the
-  // reference applies. The slices map is 1.4x as far from it as dual here (docs/STABILITY.md:
-  // 0.94 against dual's 0.66; levels 1.01, the DCT 0.45): its knots crowd into the skin, but
-  // the view step across the skin sees the light's tau only at its ends.
-  checkBoth(cube(16, 1.0 / 16), scene, "dense", true, 1.6);
+  // Only the lit skin of the cube scatters, far thinner than a step. The camera pass retries
+  // optically thick steps shorter and dual's light march starts small in a dense block, so
+  // dual at draft is 0.24 from the fine reference (it was 0.66); the slices map is as close
+  // (0.24), its knots crowding into the skin. The DCT's series cannot follow the skin: 0.68.
+  checkBoth(cube(16, 1.0 / 16), scene, "dense");
   scene.quality.map = MapKind::Dct;
-  checkBoth(cube(16, 1.0 / 16), scene, "dense-dct");
+  checkBoth(cube(16, 1.0 / 16), scene, "dense-dct", true, 3.0);
 }
 
 TEST(Stability, ExtremeAnisotropy) {
