@@ -153,22 +153,6 @@ void fillEmpty(int size) {
 }
 #endif
 
-// One step of the march, [start, start + len] of optical depth dtau after tauBefore: pass 0
-// finds Kstart and Kend, the later passes record. Returns true when the ray is done.
-bool marchStep(int pass, float start, float len, inout float tauBefore, float dtau) {
-  float tauAfter = tauBefore + dtau;
-  bool done;
-  if (pass == 0) {
-    if (kstart < 0.0) kstart = start;
-    done = tauAfter >= TAU_CUT;
-    kend = done ? start + (TAU_CUT - tauBefore) / dtau * len : start + len;
-  } else {
-    done = record(pass, start, len, tauBefore, dtau);
-  }
-  tauBefore = min(tauAfter, TAU_CUT);
-  return done;
-}
-
 void main() {
   LightData L = lights[lightIndex];
   texel = ivec3(gl_GlobalInvocationID);
@@ -197,7 +181,6 @@ void main() {
   // medium that extinguishes the light within a step still gets its knots where they are.
   const float STIFF_STEP = 0.25;
   const int SUBSTEPS = 16;
-  const float FRONT_TAU = 2.0, FRONT_STEP = 0.125;
   kend = kin;
   // Passes after the first start at the step holding Kstart, in the state the first pass had
   // there, so they march the same substeps without the empty stretch before the medium.
@@ -213,7 +196,6 @@ void main() {
     int substepBudget = budgetAtFirst;
     float blockAtStart = blockAtFirst, coarse = 0.0, subDt = dt;
     int parts = 1;
-    bool refined = false;
     for (int m = firstStep, n = 0; m < lightSteps && !done; n = n + 1 == parts ? 0 : n + 1, m += n == 0 ? 1 : 0) {
       if (n == 0) {
         if (kstart < 0.0) {  // first pass, before the medium: where the later passes start
@@ -233,22 +215,15 @@ void main() {
       float start = kin + float(m) * dt + float(n) * subDt;
       float dtau = parts == 1 ? coarse : sigmaAtVoxel(ov + (start + 0.5 * subDt) * dv) * subDt;
       if (!(dtau > 0.0)) continue;
-      if (tauBefore + dtau >= TAU_CUT && dtau > FRONT_TAU && !refined) {
-        // The light is extinguished within this substep by a front thinner than it (a dense
-        // skin, a light inside a dense medium): march the substep again from a step of optical
-        // depth FRONT_STEP at its extinction, doubling, so the knots lie where the front is.
-        // Every pass refines the same substep the same way.
-        refined = true;
-        float t = start, end = start + subDt;
-        for (float h = max(FRONT_STEP / dtau, 1e-7) * subDt; t < end && !done; h *= 2.0) {
-          float len = min(h, end - t);
-          float d = sigmaAtVoxel(ov + (t + 0.5 * len) * dv) * len;
-          if (d > 0.0) done = marchStep(pass, t, len, tauBefore, d);
-          t += len;
-        }
-        continue;
+      float tauAfter = tauBefore + dtau;
+      if (pass == 0) {
+        if (kstart < 0.0) kstart = start;
+        done = tauAfter >= TAU_CUT;
+        kend = done ? start + (TAU_CUT - tauBefore) / dtau * subDt : start + subDt;
+      } else {
+        done = record(pass, start, subDt, tauBefore, dtau);
       }
-      done = marchStep(pass, start, subDt, tauBefore, dtau);
+      tauBefore = min(tauAfter, TAU_CUT);
     }
     if (pass == 0) {
       lastLevel = levelOf(tauBefore);
