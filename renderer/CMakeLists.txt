@@ -9,7 +9,7 @@ haze_embed(embedded_shaders Shaders
 
 add_library(haze_renderer STATIC
   egl_context.cpp gl.cpp volume.cpp level_of_detail.cpp scene.cpp image.cpp image_metrics.cpp blackbody.cpp
-  renderer.cpp passes.cpp volume_upload.cpp light_map.cpp camera_pass.cpp
+  renderer.cpp passes.cpp volume_upload.cpp brick_atlas.cpp light_map.cpp camera_pass.cpp
   ${embedded_shaders})
 target_include_directories(haze_renderer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(haze_renderer

@@ -1,15 +1,15 @@
 // Volume upload: the block table (each 8^3 block's largest density and where its voxels are)
 // as a texture buffer, and the voxels either as one dense 3D texture per grid or, sparse, as an
-// atlas of the occupied blocks' bricks (docs/RENDERING.md, "Volume layout").
+// atlas of the occupied blocks' bricks (brick_atlas.h; docs/RENDERING.md, "Volume layout").
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <map>
+#include <optional>
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "brick_atlas.h"
 #include "error.h"
 #include "passes.h"
 
@@ -45,9 +45,8 @@ Texture denseTexture(const BrickGrid& grid) {
 
 // An atlas brick holds block b's voxels 8b .. 8b + 8 on each axis: every voxel a trilinear
 // sample inside the block reads, so hardware filtering in the atlas is exact.
-constexpr int kAtlasBrick = kBlock + 1;
-constexpr int kAtlasBrickValues = kAtlasBrick * kAtlasBrick * kAtlasBrick;
-constexpr int kSlotBits = 10;  // the table packs an atlas position as 3 x 10 bits
+constexpr int kAtlasBrick = BrickAtlas::kBrick;
+static_assert(kAtlasBrick == kBlock + 1);
 
 // Block b's 9^3 values of `grid`, x fastest: its own brick copied, the far faces from the
 // neighbours. False when all are zero.
@@ -127,80 +126,30 @@ GpuVolume Renderer::upload(const Volume& volume) const {
           if (blockTouches(volume.density, {x, y, z}) || (emits && blockTouches(volume.emission, {x, y, z})))
             touched.push_back(std::uint32_t((std::size_t(z) * gpu.blocks.y + y) * gpu.blocks.x + x));
 
-    // Sparse: an atlas of bricks, slot 0 all zeros, bricks of one constant value stored once.
-    const int perSide = std::min(max3d / kAtlasBrick, (1 << kSlotBits) - 1);
-    const std::uint64_t mostSlots = touched.size() + 1;
-    glm::ivec3 atlas(1);
-    if (gpu.sparse) {
-      atlas.x = int(std::min<std::uint64_t>(perSide, std::ceil(std::cbrt(double(mostSlots)))));
-      atlas.y = int(std::min<std::uint64_t>(perSide, (mostSlots + atlas.x - 1) / atlas.x));
-      atlas.z = int((mostSlots + std::uint64_t(atlas.x) * atlas.y - 1) / (std::uint64_t(atlas.x) * atlas.y));
-      if (atlas.z > perSide)
-        throw Error(ErrorCode::VolumeTooLarge, volume.file,
-                    std::to_string(touched.size()) + " occupied blocks of 8^3 voxels; this GPU's brick atlas holds at most " +
-                        std::to_string(std::uint64_t(perSide) * perSide * perSide) + " (a coarser level of detail has fewer)");
-      gpu.atlasTexel = 1.0f / glm::vec3(atlas * kAtlasBrick);
-      textures->density = voxelTexture(atlas * kAtlasBrick);
-      if (emits) textures->emission = voxelTexture(atlas * kAtlasBrick);
-    }
-    // One z-slab of atlas bricks is staged at a time.
-    const std::size_t slabSlots = std::size_t(atlas.x) * atlas.y;
-    const glm::ivec3 slabTexels(atlas.x * kAtlasBrick, atlas.y * kAtlasBrick, kAtlasBrick);
-    std::vector<float> slabDensity, slabEmission;
-    std::uint32_t slots = 0, slabFirst = 0;
-    auto flushSlab = [&] {
-      if (slots == slabFirst) return;
-      const glm::ivec3 at(0, 0, int(slabFirst / slabSlots) * kAtlasBrick);
-      uploadBox(textures->density, at, slabTexels, slabDensity.data());
-      if (emits) uploadBox(textures->emission, at, slabTexels, slabEmission.data());
-      slabFirst = slots;
-    };
-    // Atlas bricks no block points to (after the last) keep whatever the slab held before.
-    if (gpu.sparse) {
-      slabDensity.resize(std::size_t(slabTexels.x) * slabTexels.y * slabTexels.z);
-      if (emits) slabEmission.resize(slabDensity.size());
-    }
-    auto newSlot = [&](const float* density, const float* emission) {
-      if (slots % slabSlots == 0) flushSlab();
-      const std::uint32_t slot = slots++;
-      const glm::ivec3 inSlab(int(slot % atlas.x), int(slot / atlas.x % atlas.y), 0);
-      for (int z = 0; z < kAtlasBrick; ++z)
-        for (int y = 0; y < kAtlasBrick; ++y) {
-          std::size_t row = (std::size_t(z) * slabTexels.y + inSlab.y * kAtlasBrick + y) * slabTexels.x + inSlab.x * kAtlasBrick;
-          std::memcpy(&slabDensity[row], density + (z * kAtlasBrick + y) * kAtlasBrick, kAtlasBrick * sizeof(float));
-          if (emits) std::memcpy(&slabEmission[row], emission + (z * kAtlasBrick + y) * kAtlasBrick, kAtlasBrick * sizeof(float));
-        }
-      const glm::uvec3 p(slot % atlas.x, slot / atlas.x % atlas.y, slot / slabSlots);
-      return p.x | p.y << kSlotBits | p.z << (2 * kSlotBits);
-    };
-    std::map<std::pair<float, float>, std::uint32_t> constants;  // (density, emission) -> packed slot
-    std::vector<float> density(kAtlasBrickValues), emission(kAtlasBrickValues, 0.0f);
-    if (gpu.sparse) constants[{0.0f, 0.0f}] = newSlot(density.data(), emission.data());
+    std::optional<BrickAtlas> atlas;
+    if (gpu.sparse) atlas.emplace(touched.size(), emits, volume.file);
+    std::vector<float> density(BrickAtlas::kBrickValues), emission(BrickAtlas::kBrickValues, 0.0f);
     for (std::uint32_t index : touched) {
       const glm::ivec3 b(int(index % gpu.blocks.x), int(index / gpu.blocks.x % gpu.blocks.y),
                          int(index / (std::size_t(gpu.blocks.x) * gpu.blocks.y)));
       gatherBlock(volume.density, b, density.data());
-      bool glows = emits && gatherBlock(volume.emission, b, emission.data());
+      const bool glows = emits && gatherBlock(volume.emission, b, emission.data());
       float most = *std::max_element(density.begin(), density.end());
       if (glows) most = std::max(most, 1e-30f);  // an emitting block is never skipped, however thin
-      std::uint32_t packed = 0;
-      if (gpu.sparse) {
-        const bool constant = std::all_of(density.begin(), density.end(), [&](float v) { return v == density[0]; }) &&
-                              std::all_of(emission.begin(), emission.end(), [&](float v) { return v == emission[0]; });
-        if (!constant) packed = newSlot(density.data(), emission.data());
-        else if (auto it = constants.find({density[0], emission[0]}); it != constants.end()) packed = it->second;
-        else packed = constants[{density[0], emission[0]}] = newSlot(density.data(), emission.data());
-      }
-      table[index] = glm::uvec2(glm::floatBitsToUint(most), packed);
+      table[index] = glm::uvec2(glm::floatBitsToUint(most), atlas ? atlas->add(density.data(), emission.data()) : 0u);
     }
-    flushSlab();
-    gpu.bricks = slots;
-    if (!gpu.sparse) {
+    if (atlas) {
+      atlas->finish();
+      gpu.bricks = atlas->bricks();
+      gpu.atlasTexel = atlas->texel();
+      gpu.bytes = atlas->bytes();
+      textures->density = std::move(atlas->density);
+      textures->emission = std::move(atlas->emission);
+    } else {
       textures->density = denseTexture(volume.density);
       if (emits) textures->emission = denseTexture(volume.emission);
+      gpu.bytes = std::uint64_t(volume.dims.x) * volume.dims.y * volume.dims.z * sizeof(float) * (emits ? 2 : 1);
     }
-    const glm::ivec3 texels = gpu.sparse ? atlas * kAtlasBrick : volume.dims;
-    gpu.bytes = std::uint64_t(texels.x) * texels.y * texels.z * sizeof(float) * (emits ? 2 : 1);
     gpu.emits = emits;
   } else {
     textures->density = voxelTexture(glm::ivec3(1));

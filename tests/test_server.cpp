@@ -391,11 +391,12 @@ TEST(Server, TokenGuardsEverythingButHealthz) {
 }
 
 TEST(Server, ConcurrentClientsGetCorrectImagesAndAFloodGets503) {
-  Server server({"--queue", "2"});
+  Server server({"--queue", "3"});
   auto c = server.client();
   ASSERT_EQ(upload(c, kTorus)->status, 201);
   const std::string expected = render(c, smallScene())->body;
-  // Three clients at once fit the queue (one rendering, two waiting) and get the same image.
+  // Three clients at once fit the queue, even when all three arrive before the first render
+  // starts, and get the same image.
   std::vector<std::thread> threads;
   std::atomic<int> same{0};
   for (int i = 0; i < 3; ++i)
