@@ -6,22 +6,11 @@
 #include <cstring>
 
 #include "error.h"
+#include "passes.h"
 
 namespace haze {
-namespace {
-
-// A voxel texture for trilinear sampling, clamped at the edges.
-Texture atlasTexture(glm::ivec3 texels) {
-  Texture texture = createTexture(GL_TEXTURE_3D);
-  glTextureStorage3D(texture.name(), 1, GL_R32F, texels.x, texels.y, texels.z);
-  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-    glTextureParameteri(texture.name(), wrap, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(texture.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(texture.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  return texture;
-}
-
-}  // namespace
+using pass::uploadBox;
+using pass::voxelTexture;
 
 BrickAtlas::BrickAtlas(std::size_t mostBricks, bool emits, const std::string& file) : emits_(emits) {
   GLint max3d = 0;
@@ -36,8 +25,8 @@ BrickAtlas::BrickAtlas(std::size_t mostBricks, bool emits, const std::string& fi
     throw Error(ErrorCode::VolumeTooLarge, file,
                 std::to_string(mostBricks) + " occupied blocks of 8^3 voxels; this GPU's brick atlas holds at most " +
                     std::to_string(perSide * perSide * perSide) + " (a coarser level of detail has fewer)");
-  density = atlasTexture(size_ * kBrick);
-  if (emits_) emission = atlasTexture(size_ * kBrick);
+  density = voxelTexture(size_ * kBrick);
+  if (emits_) emission = voxelTexture(size_ * kBrick);
   // Bricks after the last that a slab stages keep whatever it held before: no block points there.
   slabDensity_.resize(slabBricks_ * kBrickValues);
   if (emits_) slabEmission_.resize(slabDensity_.size());
@@ -73,10 +62,8 @@ std::uint32_t BrickAtlas::store(const float* density, const float* emission) {
 void BrickAtlas::flush() {
   const glm::ivec3 slab(size_.x * kBrick, size_.y * kBrick, kBrick);
   const int z = int(slabFirst_ / slabBricks_) * kBrick;
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  glTextureSubImage3D(density.name(), 0, 0, 0, z, slab.x, slab.y, slab.z, GL_RED, GL_FLOAT, slabDensity_.data());
-  if (emits_)
-    glTextureSubImage3D(emission.name(), 0, 0, 0, z, slab.x, slab.y, slab.z, GL_RED, GL_FLOAT, slabEmission_.data());
+  uploadBox(density, glm::ivec3(0, 0, z), slab, slabDensity_.data());
+  if (emits_) uploadBox(emission, glm::ivec3(0, 0, z), slab, slabEmission_.data());
   slabFirst_ = count_;
 }
 

@@ -7,6 +7,15 @@
 #include "renderer.h"
 
 namespace haze {
+namespace {
+
+// The coarsest level whose voxel edge is at most `span` voxels of level 0: floor(log2(span)),
+// 0 below 2, at most Quality::kMaxLevel.
+int levelForSpan(double span) {
+  return span >= 2 ? std::min(Quality::kMaxLevel, int(std::floor(std::log2(span)))) : 0;
+}
+
+}  // namespace
 
 VolumeShape shapeOf(const Volume& level0) {
   VolumeShape shape;
@@ -26,9 +35,7 @@ int wantedLevel(const VolumeShape& shape, const Scene& scene) {
   const double distance = glm::length(camera.position - nearest);
   const double pixelAngle = 2 * std::tan(glm::radians(camera.fovYDeg) / 2) / scene.output.height;
   const double footprint = distance * pixelAngle;
-  const double ratio = footprint / (shape.voxelWorld * scene.quality.pixelVoxels);
-  if (!(ratio >= 2)) return 0;
-  return std::min(Quality::kMaxLevel, int(std::floor(std::log2(ratio))));
+  return levelForSpan(footprint / (shape.voxelWorld * scene.quality.pixelVoxels));
 }
 
 std::uint64_t gpuBytesEstimate(const Volume& volume) {
@@ -52,9 +59,17 @@ int mapLevel(const VolumeShape& shape, const Scene& scene, int index, int baseLe
   if (scene.lights[index].type != LightType::Directional) return baseLevel;
   const glm::dvec3 extent = shape.worldMax - shape.worldMin;
   const double texel = std::max({extent.x, extent.y, extent.z}) / scene.quality.mapSize;
-  const double ratio = texel / (shape.voxelWorld * scene.quality.pixelVoxels);
-  const int level = ratio >= 2 ? std::min(Quality::kMaxLevel, int(std::floor(std::log2(ratio)))) : 0;
-  return std::max(level, baseLevel);
+  return std::max(levelForSpan(texel / (shape.voxelWorld * scene.quality.pixelVoxels)), baseLevel);
+}
+
+LevelPlan planLevels(const VolumeShape& shape, const Scene& scene, int baseLevel) {
+  LevelPlan plan;
+  plan.view = std::max(wantedLevel(shape, scene), baseLevel);
+  if (scene.method == Method::Afm)
+    for (int i = 0; i < int(scene.lights.size()); ++i) plan.maps.push_back(mapLevel(shape, scene, i, baseLevel));
+  plan.levels.insert(plan.maps.begin(), plan.maps.end());
+  plan.levels.insert(plan.view);
+  return plan;
 }
 
 std::map<int, Volume> coarsenLevels(Volume finest, const std::set<int>& levels, std::uint64_t gpuBudgetBytes) {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <map>
 #include <set>
+#include <vector>
 
 #include "scene.h"
 #include "volume.h"
@@ -44,6 +45,15 @@ Volume coarsenTo(Volume volume, int level, std::uint64_t gpuBudgetBytes);
 // level, since its texels shrink toward the light. It depends only on what the map's cache key
 // holds, so a camera move never changes it.
 int mapLevel(const VolumeShape& shape, const Scene& scene, int index, int baseLevel);
+
+// The levels a render of `scene` reads: the view's, each light's map's (afm only), and the
+// set of them.
+struct LevelPlan {
+  int view = 0;
+  std::vector<int> maps;
+  std::set<int> levels;
+};
+LevelPlan planLevels(const VolumeShape& shape, const Scene& scene, int baseLevel);
 
 // The levels `finest` is coarsened to, each from the one before (`levels` all at least
 // finest.level).

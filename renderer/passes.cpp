@@ -61,4 +61,19 @@ void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer) {
   glBindBufferBase(GL_UNIFORM_BUFFER, 0, buffer.name());
 }
 
+Texture voxelTexture(glm::ivec3 texels) {
+  Texture texture = createTexture(GL_TEXTURE_3D);
+  glTextureStorage3D(texture.name(), 1, GL_R32F, texels.x, texels.y, texels.z);
+  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
+    glTextureParameteri(texture.name(), wrap, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(texture.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(texture.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  return texture;
+}
+
+void uploadBox(const Texture& texture, glm::ivec3 at, glm::ivec3 size, const float* voxels) {
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glTextureSubImage3D(texture.name(), 0, at.x, at.y, at.z, size.x, size.y, size.z, GL_RED, GL_FLOAT, voxels);
+}
+
 }  // namespace haze::pass

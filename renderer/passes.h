@@ -94,4 +94,9 @@ void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer);
 
 inline GLuint groups(int n, int size) { return GLuint((n + size - 1) / size); }
 
+// An R32F 3D texture of `texels` for trilinear sampling, clamped at the edges; uploadBox fills
+// the box of `size` texels at `at` from `voxels` (x fastest).
+Texture voxelTexture(glm::ivec3 texels);
+void uploadBox(const Texture& texture, glm::ivec3 at, glm::ivec3 size, const float* voxels);
+
 }  // namespace haze::pass

@@ -67,19 +67,18 @@ float copyActive(const std::filesystem::path& file, const GridT& grid, openvdb::
   std::uint64_t nonFinite = 0;
   float maxValue = 0;
   const glm::ivec3 origin(lo.x(), lo.y(), lo.z());
-  // Stores v at voxel u; false when v is not finite.
-  auto store = [&](glm::ivec3 u, double value, std::uint64_t count, auto&& fill) {
+  // Counts `count` voxels of `value` and sets v to what is stored for them; false when there
+  // is nothing to store (a zero, or a NaN or infinity, which counts as such).
+  auto accept = [&](double value, std::uint64_t count, float& v) {
     if (!std::isfinite(value)) {
       nonFinite += count;
-      return;
+      return false;
     }
     active += count;
-    float v = static_cast<float>(std::max(0.0, value));
-    if (v == 0) return;
+    v = static_cast<float>(std::max(0.0, value));
     maxValue = std::max(maxValue, v);
-    fill(u, v);
+    return v != 0;
   };
-  auto setVoxel = [&](glm::ivec3 u, float v) { out.ref(u) = v; };
   // Room for every brick a leaf overlaps, so the bricks are not moved while they grow.
   std::vector<bool> overlapped(std::size_t(out.bricks().x) * out.bricks().y * out.bricks().z);
   std::size_t bricks = out.brickCount();
@@ -99,7 +98,7 @@ float copyActive(const std::filesystem::path& file, const GridT& grid, openvdb::
   for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
     for (auto it = leaf->cbeginValueOn(); it; ++it) {
       const openvdb::Coord c = it.getCoord();
-      store(glm::ivec3(c.x(), c.y(), c.z()) - origin, static_cast<double>(*it), 1, setVoxel);
+      if (float v; accept(static_cast<double>(*it), 1, v)) out.ref(glm::ivec3(c.x(), c.y(), c.z()) - origin) = v;
     }
     checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
   }
@@ -110,12 +109,11 @@ float copyActive(const std::filesystem::path& file, const GridT& grid, openvdb::
     openvdb::CoordBBox box;
     tiles.getBoundingBox(box);
     const glm::ivec3 first = glm::ivec3(box.min().x(), box.min().y(), box.min().z()) - origin;
-    store(first, static_cast<double>(*tiles), box.volume(), [&](glm::ivec3, float v) {
-      const glm::ivec3 last = glm::ivec3(box.max().x(), box.max().y(), box.max().z()) - origin;
+    const glm::ivec3 last = glm::ivec3(box.max().x(), box.max().y(), box.max().z()) - origin;
+    if (float v; accept(static_cast<double>(*tiles), box.volume(), v))
       for (int z = first.z; z <= last.z; ++z)
         for (int y = first.y; y <= last.y; ++y)
-          for (int x = first.x; x <= last.x; ++x) setVoxel({x, y, z}, v);
-    });
+          for (int x = first.x; x <= last.x; ++x) out.ref({x, y, z}) = v;
     checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
   }
   if (nonFinite > 0)

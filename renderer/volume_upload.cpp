@@ -2,9 +2,6 @@
 // as a texture buffer, and the voxels either as one dense 3D texture per grid or, sparse, as an
 // atlas of the occupied blocks' bricks (brick_atlas.h; docs/RENDERING.md, "Volume layout").
 #include <algorithm>
-#include <cassert>
-#include <cmath>
-#include <cstdio>
 #include <optional>
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -19,22 +16,6 @@ namespace {
 using namespace pass;
 
 static_assert(kBlock == kBrick, "a block of the table is a brick of the loader's grid");
-
-// A voxel texture for trilinear sampling, clamped at the edges, uploaded later.
-Texture voxelTexture(glm::ivec3 dims) {
-  Texture texture = createTexture(GL_TEXTURE_3D);
-  glTextureStorage3D(texture.name(), 1, GL_R32F, dims.x, dims.y, dims.z);
-  for (GLenum wrap : {GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R})
-    glTextureParameteri(texture.name(), wrap, GL_CLAMP_TO_EDGE);
-  glTextureParameteri(texture.name(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTextureParameteri(texture.name(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  return texture;
-}
-
-void uploadBox(const Texture& texture, glm::ivec3 at, glm::ivec3 size, const float* voxels) {
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-  glTextureSubImage3D(texture.name(), 0, at.x, at.y, at.z, size.x, size.y, size.z, GL_RED, GL_FLOAT, voxels);
-}
 
 // The grid as one dense block of voxels.
 Texture denseTexture(const BrickGrid& grid) {

@@ -107,11 +107,8 @@ RenderService::Resident RenderService::residentVolumes(Scene& scene, PassTimes& 
   scene.camera = sceneCamera(scene, shape->second.box);
   const int base = shape->second.baseLevel;
   Resident resident;
-  resident.viewLevel = std::max(wantedLevel(shape->second.box, scene), base);
-  if (scene.method == Method::Afm)
-    for (int i = 0; i < int(scene.lights.size()); ++i) resident.mapLevels.push_back(mapLevel(shape->second.box, scene, i, base));
-  std::set<int> needed(resident.mapLevels.begin(), resident.mapLevels.end());
-  needed.insert(resident.viewLevel);
+  resident.plan = planLevels(shape->second.box, scene, base);
+  const std::set<int>& needed = resident.plan.levels;
 
   std::set<int> missing;
   for (int level : needed) {
@@ -151,20 +148,20 @@ RenderResult RenderService::render(const Scene& requested) {
   RenderResult result;
   Scene scene = requested;  // residentVolumes frames a scene without a camera
   const Resident resident = residentVolumes(scene, result.times);
-  const GpuVolume& volume = *resident.levels.at(resident.viewLevel);
-  result.level = resident.viewLevel;
+  const GpuVolume& volume = *resident.levels.at(resident.plan.view);
+  result.level = resident.plan.view;
   std::vector<const LightMap*> maps;
   result.afmCacheHit = true;
   renderer_->checkMapsFit(volume, scene);
   if (scene.method == Method::Afm) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
       // A map depends on its level's voxels.
-      const std::string key = lightMapKey(scene.volume + "|level " + std::to_string(resident.mapLevels[i]), scene, int(i));
+      const std::string key = lightMapKey(scene.volume + "|level " + std::to_string(resident.plan.maps[i]), scene, int(i));
       auto it = maps_.begin();
       while (it != maps_.end() && it->key != key) ++it;
       if (it == maps_.end()) {
         result.afmCacheHit = false;
-        const GpuVolume& mapVolume = *resident.levels.at(resident.mapLevels[i]);
+        const GpuVolume& mapVolume = *resident.levels.at(resident.plan.maps[i]);
         it = maps_.insert(maps_.begin(), {key, renderer_->buildLightMap(mapVolume, scene, int(i), result.times)});
       } else {
         maps_.splice(maps_.begin(), maps_, it);  // most recently used; list nodes never move

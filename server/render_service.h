@@ -71,9 +71,8 @@ class RenderService {
   // (level_of_detail.h), resident until the next call; gives a scene without a camera the
   // framing of level 0.
   struct Resident {
-    int viewLevel = 0;
-    std::vector<int> mapLevels;                    // per light, afm only
-    std::map<int, const GpuVolume*> levels;
+    LevelPlan plan;
+    std::map<int, const GpuVolume*> levels;  // every level of the plan
   };
   Resident residentVolumes(Scene& scene, PassTimes& times);
 

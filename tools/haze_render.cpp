@@ -7,7 +7,6 @@
 #include <iostream>
 #include <map>
 #include <optional>
-#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -68,28 +67,23 @@ int main(int argc, char** argv) {
     scene.camera = haze::sceneCamera(scene, shape);
     haze::Stopwatch lodClock;
     haze::Volume base = haze::coarsenTo(std::move(volume), 0, gpuVolumeBytes);  // the finest that fits
-    const int viewLevel = std::max(haze::wantedLevel(shape, scene), base.level);
-    std::vector<int> mapLevels;
-    if (scene.method == haze::Method::Afm)
-      for (int i = 0; i < int(scene.lights.size()); ++i) mapLevels.push_back(haze::mapLevel(shape, scene, i, base.level));
-    std::set<int> needed(mapLevels.begin(), mapLevels.end());
-    needed.insert(viewLevel);
-    std::map<int, haze::Volume> levels = haze::coarsenLevels(std::move(base), needed, gpuVolumeBytes);
+    const haze::LevelPlan plan = haze::planLevels(shape, scene, base.level);
+    std::map<int, haze::Volume> levels = haze::coarsenLevels(std::move(base), plan.levels, gpuVolumeBytes);
     double lodMs = lodClock.ms();
-    const haze::Volume& viewed = levels.at(viewLevel);
+    const haze::Volume& viewed = levels.at(plan.view);
 
     haze::EglContext context;
     haze::Renderer renderer;
     haze::PassTimes times;
     times.add("load", loadMs);
-    if (*needed.rbegin() > 0) times.add("lod", lodMs);
+    if (*plan.levels.rbegin() > 0) times.add("lod", lodMs);
     haze::Stopwatch uploadClock;
     std::map<int, haze::GpuVolume> resident;
     for (const auto& [level, cpu] : levels) resident.emplace(level, renderer.upload(cpu));
     times.add("upload", uploadClock.ms());
-    const haze::GpuVolume& gpuVolume = resident.at(viewLevel);
+    const haze::GpuVolume& gpuVolume = resident.at(plan.view);
     std::vector<const haze::GpuVolume*> mapVolumes;
-    for (int level : mapLevels) mapVolumes.push_back(&resident.at(level));
+    for (int level : plan.maps) mapVolumes.push_back(&resident.at(level));
     haze::Image image = renderer.renderScene(gpuVolume, scene, times, mapVolumes);
     haze::Stopwatch encodeClock;
     haze::writeFile(outPath, haze::encodeImage(image, scene.output));
@@ -115,7 +109,7 @@ int main(int argc, char** argv) {
           {"image", {{"width", image.width}, {"height", image.height}, {"format", scene.output.format}}},
           {"volume", {{"grid", viewed.gridName},
                       {"level", viewed.level},
-                      {"map_levels", mapLevels},
+                      {"map_levels", plan.maps},
                       {"voxel_world", viewed.voxelWorld()},
                       {"layout", gpuVolume.sparse ? "sparse" : "dense"},
                       {"brick_bytes", viewed.bytes()},
