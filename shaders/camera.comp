@@ -216,14 +216,6 @@ float attenuatedPhi(float u, float lightTStart, float lightTEnd, float viewStepT
   return abs(u) < 1e-3 ? lightTStart * (1.0 - 0.5 * u + u * u / 6.0) : (lightTStart - viewStepT * lightTEnd) / u;
 }
 
-// Exit parameter of the empty-space block containing voxel position v (ray ov + t dv).
-float blockExit(vec3 ov, vec3 dv, vec3 v) {
-  vec3 lo = floor(v / float(BLOCK)) * float(BLOCK);
-  vec3 hi = lo + float(BLOCK);
-  vec3 tExit = max((lo - ov) / dv, (hi - ov) / dv);
-  return min(min(tExit.x, tExit.y), tExit.z);
-}
-
 // The march runs in chunks of at most chunkIterations steps per dispatch, its state kept in
 // images between dispatches: llvmpipe ends any invocation after 65535 loop iterations in all
 // (LP_MAX_TGSI_LOOP_ITERATIONS, shared by every loop of a shader), which a fine dual march

@@ -71,6 +71,14 @@ float blockMaxSigma(vec3 v) {
   return densityScale * uintBitsToFloat(blockEntry(blockOf(v)).x);
 }
 
+// Exit parameter of the empty-space block containing voxel position v (ray ov + t dv).
+float blockExit(vec3 ov, vec3 dv, vec3 v) {
+  vec3 lo = floor(v / float(BLOCK)) * float(BLOCK);
+  vec3 hi = lo + float(BLOCK);
+  vec3 tExit = max((lo - ov) / dv, (hi - ov) / dv);
+  return min(min(tExit.x, tExit.y), tExit.z);
+}
+
 // Ray (local origin o, unit direction d) against the medium box: (tNear, tFar), empty if tNear >= tFar.
 vec2 boxInterval(vec3 o, vec3 d) {
   if (volumeEmpty == 1) return vec2(1.0, 0.0);

@@ -198,6 +198,16 @@ void main() {
     int parts = 1;
     for (int m = firstStep, n = 0; m < lightSteps && !done; n = n + 1 == parts ? 0 : n + 1, m += n == 0 ? 1 : 0) {
       if (n == 0) {
+        // A step starting in an empty block: on to the step holding the block's exit (the
+        // steps before it sample nothing).
+        if (blockAtStart == 0.0) {
+          int exitStep = int((blockExit(ov, dv, ov + (kin + float(m) * dt) * dv) - kin) / dt);
+          if (exitStep > m) {
+            m = exitStep - 1;
+            parts = 1;
+            continue;
+          }
+        }
         if (kstart < 0.0) {  // first pass, before the medium: where the later passes start
           firstStep = m;
           budgetAtFirst = substepBudget;
@@ -207,7 +217,7 @@ void main() {
         // Stiff: the blocks at either end of the step could extinguish the light within it
         // (the midpoint alone can miss a dense front in the step's far half).
         float blockAtEnd = blockMaxSigma(ov + (kin + float(m + 1) * dt) * dv);
-        parts = max(blockAtStart, blockAtEnd) * dt > STIFF_STEP && substepBudget > 0 ? SUBSTEPS : 1;
+        parts = substepBudget > 0 ? clamp(int(ceil(max(blockAtStart, blockAtEnd) * dt / STIFF_STEP)), 1, SUBSTEPS) : 1;
         blockAtStart = blockAtEnd;
         substepBudget -= parts - 1;
         subDt = dt / float(parts);
