@@ -35,7 +35,8 @@ int wantedLevel(const VolumeShape& shape, const Scene& scene) {
   const double distance = glm::length(camera.position - nearest);
   const double pixelAngle = 2 * std::tan(glm::radians(camera.fovYDeg) / 2) / scene.output.height;
   const double footprint = distance * pixelAngle;
-  return levelForSpan(footprint / (shape.voxelWorld * scene.quality.pixelVoxels));
+  const double viewStep = glm::length(shape.worldMax - shape.worldMin) / scene.quality.viewSteps;
+  return levelForSpan(std::min(footprint / scene.quality.pixelVoxels, viewStep) / shape.voxelWorld);
 }
 
 std::uint64_t gpuBytesEstimate(const Volume& volume) {
@@ -59,7 +60,8 @@ int mapLevel(const VolumeShape& shape, const Scene& scene, int index, int baseLe
   if (scene.lights[index].type != LightType::Directional) return baseLevel;
   const glm::dvec3 extent = shape.worldMax - shape.worldMin;
   const double texel = std::max({extent.x, extent.y, extent.z}) / scene.quality.mapSize;
-  return std::max(levelForSpan(texel / (shape.voxelWorld * scene.quality.pixelVoxels)), baseLevel);
+  const double lightStep = glm::length(extent) / scene.quality.lightSteps;
+  return std::max(levelForSpan(std::min(texel / scene.quality.pixelVoxels, lightStep) / shape.voxelWorld), baseLevel);
 }
 
 LevelPlan planLevels(const VolumeShape& shape, const Scene& scene, int baseLevel) {

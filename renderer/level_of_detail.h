@@ -28,7 +28,9 @@ VolumeShape shapeOf(const Volume& level0);
 Camera sceneCamera(const Scene& scene, const VolumeShape& shape);
 
 // quality.lod when the scene gives one; else the coarsest level whose voxel edge is at most
-// 1 / quality.pixelVoxels of a pixel's footprint where the view meets the box (0 from inside it).
+// 1 / quality.pixelVoxels of a pixel's footprint where the view meets the box (0 from inside it)
+// and at most a view step (the box diagonal / view_steps), so that a render converges to the
+// file's own grid as its steps grow.
 int wantedLevel(const VolumeShape& shape, const Scene& scene);
 
 // What a level takes on the GPU as Renderer::upload lays it out (dense when the box fits 2048
@@ -41,7 +43,8 @@ Volume coarsenTo(Volume volume, int level, std::uint64_t gpuBudgetBytes);
 
 // The level light `index`'s map reads, never finer than `baseLevel` (the finest that fits the
 // budget): for a sun, the coarsest level whose voxels fit quality.pixelVoxels times across a
-// texel (the box's longest world extent over map_size); for a point or spot light the base
+// texel (the box's longest world extent over map_size) and whose voxel edge is at most a light
+// step (the box diagonal / light_steps); for a point or spot light the base
 // level, since its texels shrink toward the light. It depends only on what the map's cache key
 // holds, so a camera move never changes it.
 int mapLevel(const VolumeShape& shape, const Scene& scene, int index, int baseLevel);

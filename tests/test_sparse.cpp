@@ -156,7 +156,8 @@ TEST(LevelOfDetail, ACoarserLevelKeepsTheMassAndTheBox) {
 }
 
 // The level follows the footprint: twice as far is one level coarser, `final` resolves finer
-// than `draft`, a camera inside the box gets level 0, quality.lod wins.
+// than `draft`, no level is coarser than a view step (so a render converges to level 0 as its
+// steps grow), a camera inside the box gets level 0, quality.lod wins.
 TEST(LevelOfDetail, TheLevelFollowsThePixelFootprint) {
   VolumeShape shape;
   shape.worldMin = glm::dvec3(0);
@@ -175,6 +176,11 @@ TEST(LevelOfDetail, TheLevelFollowsThePixelFootprint) {
   Scene final = scene;
   final.quality = qualityPreset("final");
   EXPECT_EQ(wantedLevel(shape, final), far - 3);
+  Scene fine = scene;
+  fine.quality.viewSteps = 200;  // a step of 8.7 voxels: level 3 at most
+  EXPECT_EQ(wantedLevel(shape, fine), 3);
+  fine.quality.viewSteps = 2000;
+  EXPECT_EQ(wantedLevel(shape, fine), 0);
   scene.camera->position = {500, 500, 500};
   EXPECT_EQ(wantedLevel(shape, scene), 0);
   scene.quality.lod = 5;
@@ -199,6 +205,9 @@ TEST(LevelOfDetail, AMapReadsTheLevelItsTexelsResolve) {
   moved.camera = Camera{};
   moved.camera->position = {1e5, 0, 0};
   EXPECT_EQ(mapLevel(shape, moved, 0, 0), 3);
+  Scene fine = scene;
+  fine.quality.lightSteps = 4096;  // a light step of 1.1 voxels
+  EXPECT_EQ(mapLevel(shape, fine, 0, 0), 0);
   scene.quality = qualityPreset("preview");  // 512^2: 6.4 voxels a texel, under 4 of level 1's
   EXPECT_EQ(mapLevel(shape, scene, 0, 0), 0);
   EXPECT_EQ(mapLevel(shape, scene, 0, 4), 4);
@@ -242,10 +251,10 @@ TEST(LevelOfDetail, TheChosenLevelIsAsCloseAsTheFullResolution) {
   for (int l = 1; l <= 2; ++l) {
     level = coarserLevel(level);
     // Back away along the view until the rule picks level l.
-    Scene scene = draftScene(160, 90);
-    scene.quality.viewSteps = 256;
+    Scene scene = draftScene(160, 90);  // 64 view steps: 4.3 voxels a step allow level 2
     const glm::dvec3 centre = 0.5 * (shape.worldMin + shape.worldMax);
     for (double back = 1; wantedLevel(shape, scene) < l; back *= 1.05) {
+      ASSERT_LT(back, 100) << "the rule never picks level " << l;
       Camera camera = framed;
       camera.position = centre + back * (framed.position - centre);
       scene.camera = camera;
