@@ -378,5 +378,49 @@ TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
   std::cout << "levels: largest rise " << levelsWorst << "; slices: " << slicesWorst << "\n";
 }
 
+
+// Issue 11's case: a point light inside the Pixar fire's heat grid (as the density, at ten
+// times the issue's scale: up to 8 optical depths a voxel), seen from outside. Both methods
+// converge as the steps double: the difference between successive step counts shrinks, and
+// at `final` each is within 0.5% of dual at 1024 steps (docs/STABILITY.md has the table).
+TEST(Stability, PointLightInsideADenseFireConverges) {
+  Volume volume = loadVolume(dataDir() / "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb", "heat");
+  GpuVolume gpu = renderer().upload(volume);
+  auto [lo, hi] = volume.worldBounds();
+  const glm::dvec3 centre = 0.5 * (lo + hi);
+  Scene scene = draftScene(80, 45);
+  scene.densityScale = 15;
+  scene.lights = {pointLight(centre + glm::dvec3(0.3, -0.2, 0.4), 40)};
+  Camera camera;
+  camera.position = centre + glm::dvec3(0, -1.1, 0.15) * glm::length(hi - lo);
+  camera.forward = glm::normalize(centre - camera.position);
+  camera.up = {0, 0, 1};
+  camera.fovYDeg = 40;
+  scene.camera = camera;
+  PassTimes times;
+  auto render = [&](Method method, Quality quality, int steps = 0) {
+    Scene s = scene;
+    s.method = method;
+    if (steps > 0) quality.viewSteps = quality.lightSteps = steps;
+    s.quality = quality;
+    Image image = renderer().renderScene(gpu, s, times);
+    EXPECT_EQ(invalidPixels(image), 0);
+    return image;
+  };
+  const Quality final = qualityPreset("final");
+  const Image reference = render(Method::Dual, final, 1024);
+  for (Method method : {Method::Dual, Method::Afm}) {
+    const char* name = method == Method::Dual ? "dual" : "afm";
+    const Image at128 = render(method, final, 128), at256 = render(method, final, 256), at512 = render(method, final, 512);
+    const double coarse = relativeRmse(at256, at128), fine = relativeRmse(at512, at256);
+    const double error = relativeRmse(render(method, final), reference);
+    std::cout << name << ": 128 -> 256 steps " << coarse << ", 256 -> 512 " << fine << "; final against 1024-step dual "
+              << error << "\n";
+    EXPECT_LT(fine, 0.5 * coarse) << name;
+    EXPECT_LT(error, 0.005) << name;
+  }
+  if (HasFailure() || envFlag("HAZE_SAVE_IMAGES")) saveImages("point-light-in-fire", reference);
+}
+
 }  // namespace
 }  // namespace haze::test
