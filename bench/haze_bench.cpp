@@ -3,7 +3,7 @@
 // leave-out saves at preview quality (the same render with the part switched off). Prints
 // Markdown tables; docs/PERFORMANCE.md records its output.
 //   haze-bench [--volume FILE] [--runs N] [--width W --height H] [--reference-steps N]
-//              [--presets draft,preview,final] [--presets-only]
+//              [--presets draft,preview,final] [--maps levels,slices,dct] [--presets-only]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
   std::string file = HAZE_BENCH_VOLUME;
   int runs = 5, width = 640, height = 360, referenceSteps = 1024;
   std::vector<std::string> presets = {"draft", "preview", "final"};
+  std::vector<MapKind> maps = {MapKind::Levels, MapKind::Slices, MapKind::Dct};
   bool presetsOnly = false;
   CommandLine options("haze-bench");
   options.value("--volume", "FILE", "the volume (default tests/data/ImageEngine_cortex_smoke.vdb)", text(file));
@@ -59,6 +60,15 @@ int main(int argc, char** argv) {
                 positive(referenceSteps));
   options.value("--presets", "LIST", "the quality presets of the first table (default draft,preview,final)",
                 [&presets](const std::string& v) { presets = bench::splitList(v); });
+  options.value("--maps", "LIST", "the map representations of the first table (default levels,slices,dct)",
+                [&maps](const std::string& v) {
+                  maps.clear();
+                  for (const std::string& name : bench::splitList(v)) {
+                    const auto kind = mapKindFromName(name);
+                    if (!kind) throw std::invalid_argument("--maps: unknown map '" + name + "' (levels, slices or dct)");
+                    maps.push_back(*kind);
+                  }
+                });
   options.flag("--presets-only", "the first table only: no light counts, no leave-outs", presetsOnly);
   if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
   try {
@@ -91,7 +101,7 @@ int main(int argc, char** argv) {
       std::printf("| %s (map %d, %d values, %d light / %d view steps) | unlit march | %.1f | 1.00 | %.2f | |\n",
                   preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, floorMs, floorMs / dualMs);
       scene.method = Method::Afm;
-      for (MapKind kind : {MapKind::Levels, MapKind::Slices, MapKind::Dct}) {
+      for (MapKind kind : maps) {
         scene.quality.map = kind;
         const char* name = mapKindName(kind);
         double mapMs = timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });

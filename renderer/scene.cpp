@@ -210,8 +210,7 @@ Quality readQuality(const json& value) {
   if (q.coefficients % 4 != 0) bad("quality.coefficients", "must be a multiple of 4");
   q.lightSteps = r.integer("light_steps", q.lightSteps, 1, Limits::kMaxSteps);
   q.viewSteps = r.integer("view_steps", q.viewSteps, 1, Limits::kMaxSteps);
-  const std::string map = r.choice("map", mapKindName(q.map), {"levels", "dct", "slices"});
-  q.map = map == "dct" ? MapKind::Dct : map == "slices" ? MapKind::Slices : MapKind::Levels;
+  q.map = *mapKindFromName(r.choice("map", mapKindName(q.map), {"levels", "dct", "slices"}));
   if (r.has("lod") && r.get("lod").is_string()) {
     if (r.get("lod") != "auto") bad("quality.lod", "must be \"auto\" or an integer in [0, " + std::to_string(Quality::kMaxLevel) + "]");
   } else {
@@ -259,6 +258,12 @@ Quality qualityPreset(const std::string& name, const std::string& field) {
   if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4};
   if (name == "final") return {"final", 512, 60, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
+}
+
+std::optional<MapKind> mapKindFromName(const std::string& name) {
+  for (MapKind kind : {MapKind::Levels, MapKind::Slices, MapKind::Dct})
+    if (name == mapKindName(kind)) return kind;
+  return std::nullopt;
 }
 
 const char* mapKindName(MapKind kind) {

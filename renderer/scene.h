@@ -79,6 +79,8 @@ struct Quality {
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.
 Quality qualityPreset(const std::string& name, const std::string& field = "quality");
 const char* mapKindName(MapKind kind);
+// The kind mapKindName names `name`, if any.
+std::optional<MapKind> mapKindFromName(const std::string& name);
 
 // SPEC §1's emission: a second grid of the same file makes the medium emit radiance per unit
 // length j(x), seen along the view ray only.
