@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
                   maps.clear();
                   for (const std::string& name : bench::splitList(v)) {
                     const auto kind = mapKindFromName(name);
-                    if (!kind) throw std::invalid_argument("--maps: unknown map '" + name + "' (levels, slices or dct)");
+                    if (!kind) throw std::invalid_argument("unknown map '" + name + "' (levels, slices or dct)");
                     maps.push_back(*kind);
                   }
                 });

@@ -52,6 +52,19 @@ Texture bindStacked(GLuint unit, const std::vector<const Texture*>& parts, GLenu
   return stacked;
 }
 
+// The widest part, in radians, of a view step's angle seen from a point or spot light that
+// pointLightStep (camera.comp) integrates with one 3-point Gauss rule: a fifth of a radian,
+// half the width of a Henyey-Greenstein peak (about 1 - |g|), half a spot's edge (outer - inner
+// half-angle; a hard edge counts as 0.01), and no less than kMinAngularPart.
+constexpr double kMinAngularPart = 0.02;
+double angularPart(const Scene& scene) {
+  double part = std::min(0.2, 0.5 * (1 - std::abs(scene.anisotropy)));
+  for (const Light& light : scene.lights)
+    if (light.type == LightType::Spot)
+      part = std::min(part, 0.5 * std::max(glm::radians(light.outerDeg - light.innerDeg), 0.01));
+  return std::max(part, kMinAngularPart);
+}
+
 }  // namespace
 
 using namespace pass;
@@ -120,6 +133,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "solidCount", int(scene.solids.size()));
   set(program, "albedo", glm::vec3(scene.albedo));
   set(program, "anisotropy", float(scene.anisotropy));
+  set(program, "angularPart", float(angularPart(scene)));
   set(program, "background", glm::vec3(scene.background));
   set(program, "transparent", scene.output.transparent ? 1 : 0);
   set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
@@ -162,7 +176,12 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   // A dual light march from a dense block first doubles its step up to 24 times (camera.comp).
   const long perStep = afm ? 1 + lightLoops * (lookupLoops + 4 + solidLoops)
                            : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + 24 + solidLoops + 2);
-  const int chunkIterations = int(std::max(1L, kLoopBudget / perStep));
+  // The angular parts of the steps near a point light add at most 3 (pi / kMinAngularPart + 1)
+  // loops a ray in all: the step angles of a ray sum to at most pi.
+  const long pointLights = long(std::count_if(scene.lights.begin(), scene.lights.end(),
+                                              [](const Light& l) { return l.type != LightType::Directional; }));
+  const long angularLoops = pointLights * 3 * (long(std::ceil(M_PI / kMinAngularPart)) + 1);
+  const int chunkIterations = int(std::max(1L, (kLoopBudget - angularLoops) / perStep));
   // Each iteration advances >= half a step, but for the retries of optically thick steps and
   // the doublings after them (camera.comp): a ray dies within a few of those.
   const int maxIterations = 2 * scene.quality.viewSteps + 80;

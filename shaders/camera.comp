@@ -186,8 +186,13 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
 // spot light i, without any clamp of r. Seen from the light, a point at angle phi along the
 // ray has r = d / cos(phi) and dt = d dphi / cos^2(phi), so the inverse square integrates
 // exactly: int dt / r^2 = (phi1 - phi0) / d. The phase function and the cone, which also
-// vary fast near the light, are integrated in phi by 3-point Gauss-Legendre. A ray through
+// vary fast near the light, are integrated in phi by 3-point Gauss-Legendre on parts of at
+// most angularPart radians (at most MAX_ANGULAR_PARTS): a step far from the light spans a
+// tiny angle and takes one part, the few near it as many as their angle needs. A ray through
 // the light point itself (d = 0) takes d = sceneEpsilon, so it stays finite.
+const int MAX_ANGULAR_PARTS = 64;
+uniform float angularPart;  // radians: finer for a peaked phase function or a sharp cone edge
+
 vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
   LightData L = lights[i];
   vec3 rel = L.position.xyz - entry;
@@ -197,18 +202,20 @@ vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
   float a = (s0 - tClosest) / d, b = (s1 - tClosest) / d;
   // atan(b) - atan(a) without cancellation when both are large and alike.
   float dPhi = a * b > -1.0 ? atan((b - a) / (1.0 + a * b)) : atan(b) - atan(a);
-  float phiMid = atan(a) + 0.5 * dPhi;
+  int parts = clamp(int(ceil(dPhi / angularPart)), 1, MAX_ANGULAR_PARTS);
+  float part = dPhi / float(parts), phi0 = atan(a);
   const float NODE = 0.7745966692, W_OUTER = 5.0 / 18.0, W_CENTRE = 8.0 / 18.0;
   vec3 nPerp = toLightPerp / d;
   float angular = 0.0;
-  for (int q = -1; q <= 1; ++q) {
-    float phi = phiMid + float(q) * NODE * 0.5 * dPhi;
-    vec3 travel = sin(phi) * dir - cos(phi) * nPerp;  // the light's direction at that point
-    float weight = q == 0 ? W_CENTRE : W_OUTER;
-    float cone = int(L.radiance.w) == 2 ? spotCone(L, travel) : 1.0;
-    angular += weight * cone * henyeyGreenstein(dot(travel, -dir), anisotropy);
-  }
-  return L.radiance.rgb * (dPhi / d) * angular / (s1 - s0);
+  for (int k = 0; k < parts; ++k)
+    for (int q = -1; q <= 1; ++q) {
+      float phi = phi0 + (float(k) + 0.5 + float(q) * NODE * 0.5) * part;
+      vec3 travel = sin(phi) * dir - cos(phi) * nPerp;  // the light's direction at that point
+      float weight = q == 0 ? W_CENTRE : W_OUTER;
+      float cone = int(L.radiance.w) == 2 ? spotCone(L, travel) : 1.0;
+      angular += weight * cone * henyeyGreenstein(dot(travel, -dir), anisotropy);
+    }
+  return L.radiance.rgb * (dPhi / d) * angular / (float(parts) * (s1 - s0));
 }
 
 // e^-tau_a phi(u) from T_a = e^-tau_a and e^-u = viewStepT T_b / T_a, stable near u = 0.

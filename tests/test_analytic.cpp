@@ -183,57 +183,83 @@ namespace {
 
 // A point light inside a thin homogeneous cube, a view ray passing a fraction of a voxel from
 // it: SPEC §1's E = I / r^2 with no clamp of r. With sigma L << 1 both transmittances are ~1,
-// so the pixel is sigma_s I / (4 pi) * int dt / r^2 = sigma_s I / (4 pi d) (phi1 - phi0), phi
-// the angle seen from the light. A clamp of r at half a voxel would take most of it away.
-// Rays 10 voxels down to 0.01 voxel from the light, both methods at `final`, within 0.1%
-// (issue 11 asks 0.5%; measured 1e-5).
-TEST(Analytic, PointLightNextToTheViewRayIsIntegratedExactly) {
+// so for an isotropic point light the pixel is sigma_s I / (4 pi) * int dt / r^2 = sigma_s I
+// / (4 pi d) (phi1 - phi0), phi the angle seen from the light. A clamp of r at half a voxel
+// would take most of it away. The phase function (g = 0.9) and a spot cone whose edges the ray
+// crosses vary as fast as 1 / r^2 near the light, and are integrated with it. Rays 10 voxels
+// down to 0.01 voxel from the light, both methods at `final`, within 0.1% (issue 11 asks 0.5%).
+struct NearLightCase {
+  const char* name;
+  LightType type;
+  double anisotropy;
+};
+
+TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
   const int n = 32;
   const double h = 1.0 / 32, sigma = 1e-3, albedo = 0.9;
   auto file = homogeneousCube(n, h);
   const glm::dvec3 light(0.5 - 0.5 * h, 0.5 - 0.5 * h, 0.5 - 0.5 * h);  // the cube's centre
-  for (double d : {10 * h, 1 * h, 0.3 * h, 0.01 * h}) {
-    for (Method method : {Method::Afm, Method::Dual}) {
-      Scene scene;
-      scene.method = method;
-      scene.densityScale = sigma;
-      scene.albedo = glm::dvec3(albedo);
-      Light point;
-      point.type = LightType::Point;
-      point.position = light;
-      point.intensity = 1;
-      scene.lights = {point};
-      Camera camera;
-      camera.position = light + glm::dvec3(d, 0, 4.0);  // the one pixel's ray runs along -z at distance d
-      camera.forward = {0, 0, -1};
-      camera.fovYDeg = 1e-3;
-      scene.camera = camera;
-      scene.quality = qualityPreset("final");
-      scene.quality.mapSize = 128;  // the thin cube's map is trivial; a 512-texel cube map costs a minute
-      scene.output.width = scene.output.height = 1;
-      Image image = renderFile(file, scene);
+  const NearLightCase cases[] = {{"point", LightType::Point, 0.0},
+                                 {"point, g = 0.9", LightType::Point, 0.9},
+                                 {"spot down -z, 30-45 degrees", LightType::Spot, 0.0}};
+  for (const NearLightCase& c : cases)
+    for (double d : {10 * h, 1 * h, 0.3 * h, 0.01 * h}) {
+      Light lamp;
+      lamp.type = c.type;
+      lamp.position = light;
+      lamp.intensity = 1;
+      lamp.direction = {0, 0, -1};
+      lamp.innerDeg = 30;
+      lamp.outerDeg = 45;
       // The ray crosses voxel centres z = 0 .. 1 - h, and past them the trilinear ramps to the
       // empty voxels at -h and 1, where the density falls linearly to 0. The integral of
-      // rho(z) / r^2 along it, times both transmittances (first order: the light's path r and
+      // rho(z) E p along it, times both transmittances (first order: the light's path r and
       // the view's from z = 1), by Simpson's rule on a grid 60 times finer than the nearest d.
+      // At z the light travels along (x - light) / r; the camera is toward +z.
       auto rho = [&](double z) { return std::clamp(std::min(z + h, 1 - z) / h, 0.0, 1.0); };
+      auto phase = [&](double cosTheta) {
+        const double g = c.anisotropy, denom = 1 + g * g - 2 * g * cosTheta;
+        return (1 - g * g) / (4 * kPi * denom * std::sqrt(denom));
+      };
+      auto cone = [&](double cosAxis) {
+        if (c.type != LightType::Spot) return 1.0;
+        const double lo = std::cos(glm::radians(lamp.outerDeg)), hi = std::cos(glm::radians(lamp.innerDeg));
+        const double t = std::clamp((cosAxis - lo) / (hi - lo), 0.0, 1.0);
+        return t * t * (3 - 2 * t);
+      };
       const int panels = 200000;
       const double zLo = -h, zHi = 1, dz = (zHi - zLo) / panels;
       double integral = 0;
       for (int k = 0; k <= panels; ++k) {
-        const double z = zLo + k * dz;
-        const double r2 = d * d + (z - light.z) * (z - light.z);
-        const double f = rho(z) / r2 * std::exp(-sigma * (std::sqrt(r2) + (zHi - z)));
+        const double z = zLo + k * dz, r2 = d * d + (z - light.z) * (z - light.z), r = std::sqrt(r2);
+        const double travelZ = (z - light.z) / r;
+        const double f = rho(z) / r2 * cone(-travelZ) * phase(travelZ) * std::exp(-sigma * (r + (zHi - z)));
         integral += f * (k == 0 || k == panels ? 1 : k % 2 ? 4 : 2);
       }
       integral *= dz / 3;
-      double expected = albedo * sigma / (4 * kPi) * integral;
-      double actual = image.at(0, 0, 0);
-      std::cout << methodName(method) << ", d = " << d / h << " voxel: " << actual << " (expected " << expected
-                << ")\n";
-      EXPECT_NEAR(actual, expected, 1e-3 * expected) << methodName(method) << ", d = " << d / h << " voxel";
+      const double expected = albedo * sigma * integral;
+      for (Method method : {Method::Afm, Method::Dual}) {
+        Scene scene;
+        scene.method = method;
+        scene.densityScale = sigma;
+        scene.albedo = glm::dvec3(albedo);
+        scene.anisotropy = c.anisotropy;
+        scene.lights = {lamp};
+        Camera camera;
+        camera.position = light + glm::dvec3(d, 0, 4.0);  // the one pixel's ray runs along -z at distance d
+        camera.forward = {0, 0, -1};
+        camera.fovYDeg = 1e-3;
+        scene.camera = camera;
+        scene.quality = qualityPreset("final");
+        scene.quality.mapSize = 128;  // the thin cube's map is trivial; a 512-texel cube map costs a minute
+        scene.output.width = scene.output.height = 1;
+        Image image = renderFile(file, scene);
+        const double actual = image.at(0, 0, 0);
+        std::cout << c.name << ", " << methodName(method) << ", d = " << d / h << " voxel: " << actual
+                  << " (expected " << expected << ", " << (actual / expected - 1) * 100 << "%)\n";
+        EXPECT_NEAR(actual, expected, 1e-3 * expected) << c.name << ", " << methodName(method) << ", d = " << d / h << " voxel";
+      }
     }
-  }
 }
 
 }  // namespace

@@ -402,6 +402,7 @@ TEST(Stability, PointLightInsideADenseFireConverges) {
     Scene s = scene;
     s.method = method;
     if (steps > 0) quality.viewSteps = quality.lightSteps = steps;
+    quality.mapSize = 256;  // six faces of 512 texels at 512 light steps cost minutes on llvmpipe
     s.quality = quality;
     Image image = renderer().renderScene(gpu, s, times);
     EXPECT_EQ(invalidPixels(image), 0);
