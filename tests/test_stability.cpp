@@ -106,6 +106,13 @@ TEST(Stability, PointLightAndCameraInsideTheVolume) {
   // The light exactly at the camera.
   scene.lights = {pointLight(camera.position, 0.2)};
   EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "light-at-camera"), 0.1);
+  // The light exactly at a voxel centre and on the one pixel's view ray (d = 0: the ray's
+  // inverse-square integral takes d = 1e-5 of the diagonal, so the pixel is bright but finite).
+  scene.lights = {pointLight(glm::dvec3(0.5), 0.2)};
+  camera.position = glm::dvec3(0.5, 0.5, 0.7);
+  scene.camera = camera;
+  scene.output.width = scene.output.height = 1;
+  EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "light-on-the-ray"), 0.1);
 }
 
 // Eight point lights inside the volume: eight cube maps. With 64 slices they need 8 x 6 x 64
