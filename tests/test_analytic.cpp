@@ -13,6 +13,11 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// SPEC §1's Henyey-Greenstein phase function.
+double henyeyGreenstein(double cosTheta, double g) {
+  return (1 - g * g) / (4 * kPi * std::pow(1 + g * g - 2 * g * cosTheta, 1.5));
+}
+
 // A cube of n^3 voxels of density 1 and voxel size h; its optical depth along an axis is
 // sigma * n * h (the one-voxel trilinear ramps on both faces add h/2 each to (n-1) h).
 std::filesystem::path homogeneousCube(int n, double h) {
@@ -66,9 +71,8 @@ TEST(Analytic, HomogeneousCubeAlphaIsOneMinusExpOfOpticalDepth) {
 //   L = albedo p(-mu) E (1 - exp(-tauH (1 + 1/mu))) / (1 + 1/mu).
 double slabRadiance(double tauH, double mu, double g, double albedo, double E) {
   double cosTheta = -mu;  // light travels down, the camera looks down: toward the camera is up
-  double p = (1 - g * g) / (4 * kPi * std::pow(1 + g * g - 2 * g * cosTheta, 1.5));
   double k = 1 + 1 / mu;
-  return albedo * p * E * (1 - std::exp(-tauH * k)) / k;
+  return albedo * henyeyGreenstein(cosTheta, g) * E * (1 - std::exp(-tauH * k)) / k;
 }
 
 struct SlabCase {
@@ -217,10 +221,6 @@ TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
       // the view's from z = 1), by Simpson's rule on a grid 60 times finer than the nearest d.
       // At z the light travels along (x - light) / r; the camera is toward +z.
       auto rho = [&](double z) { return std::clamp(std::min(z + h, 1 - z) / h, 0.0, 1.0); };
-      auto phase = [&](double cosTheta) {
-        const double g = c.anisotropy, denom = 1 + g * g - 2 * g * cosTheta;
-        return (1 - g * g) / (4 * kPi * denom * std::sqrt(denom));
-      };
       auto cone = [&](double cosAxis) {
         if (c.type != LightType::Spot) return 1.0;
         const double lo = std::cos(glm::radians(lamp.outerDeg)), hi = std::cos(glm::radians(lamp.innerDeg));
@@ -233,7 +233,8 @@ TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
       for (int k = 0; k <= panels; ++k) {
         const double z = zLo + k * dz, r2 = d * d + (z - light.z) * (z - light.z), r = std::sqrt(r2);
         const double travelZ = (z - light.z) / r;
-        const double f = rho(z) / r2 * cone(-travelZ) * phase(travelZ) * std::exp(-sigma * (r + (zHi - z)));
+        const double f = rho(z) / r2 * cone(-travelZ) * henyeyGreenstein(travelZ, c.anisotropy) *
+                         std::exp(-sigma * (r + (zHi - z)));
         integral += f * (k == 0 || k == panels ? 1 : k % 2 ? 4 : 2);
       }
       integral *= dz / 3;
@@ -257,7 +258,8 @@ TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
         const double actual = image.at(0, 0, 0);
         std::cout << c.name << ", " << methodName(method) << ", d = " << d / h << " voxel: " << actual
                   << " (expected " << expected << ", " << (actual / expected - 1) * 100 << "%)\n";
-        EXPECT_NEAR(actual, expected, 1e-3 * expected) << c.name << ", " << methodName(method) << ", d = " << d / h << " voxel";
+        EXPECT_NEAR(actual, expected, 1e-3 * expected)
+            << c.name << ", " << methodName(method) << ", d = " << d / h << " voxel";
       }
     }
 }
