@@ -129,7 +129,6 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   set(program, "cameraUp", glm::vec3(camera.up));
   set(program, "tanHalfFovY", float(std::tan(glm::radians(camera.fovYDeg) * 0.5)));
   set(program, "imageSize", glm::ivec2(width, height));
-  set(program, "lightCount", int(scene.lights.size()));
   set(program, "solidCount", int(scene.solids.size()));
   set(program, "albedo", glm::vec3(scene.albedo));
   set(program, "anisotropy", float(scene.anisotropy));
@@ -183,8 +182,9 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const long angularLoops = pointLights * 3 * (long(std::ceil(M_PI / kMinAngularPart)) + 1);
   const int chunkIterations = int(std::max(1L, (kLoopBudget - angularLoops) / perStep));
   // Each iteration advances >= half a step, but for the retries of optically thick steps and
-  // the doublings after them (camera.comp): a ray dies within a few of those.
-  const int maxIterations = 2 * scene.quality.viewSteps + 80;
+  // the doublings after them (camera.comp), where a ray dies within a few, and the iterations
+  // that start a run of lit steps, at most one for each empty block or unlit step before it.
+  const int maxIterations = 3 * scene.quality.viewSteps + 80;
   const int chunks = (maxIterations + chunkIterations - 1) / chunkIterations;
   set(program, "chunkIterations", chunkIterations);
   // Tiles keep each dispatch short (GPU watchdogs) and let llvmpipe spread them over cores.

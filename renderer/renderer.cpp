@@ -2,6 +2,7 @@
 // light_map.cpp and camera_pass.cpp (see passes.h). Shader side: shaders/*.comp.
 #include "renderer.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <tuple>
 
@@ -87,10 +88,20 @@ unsigned Renderer::lightProgram(const GpuVolume& volume, MapKind kind, int coeff
                  layoutDefines(volume) + mapDefines(kind, coefficients));
 }
 
+// The camera pass leaves out, at compile time, what the scene does not need: llvmpipe runs
+// both sides of every branch under a mask, so code a scene never takes (emission, the point
+// lights' integration, the solids' shadow lookups) would cost it on every step anyway. The
+// light count is fixed too, so the loops over lights unroll.
 unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) const {
-  return program("camera.comp", layoutDefines(volume) + (scene.method == Method::Afm
-                                                             ? "#define METHOD_AFM 1\n" + mapDefines(scene.quality.map, scene.quality.coefficients)
-                                                             : std::string("#define METHOD_DUAL 1\n")));
+  std::string defines = layoutDefines(volume) + (scene.method == Method::Afm
+                                                     ? "#define METHOD_AFM 1\n" + mapDefines(scene.quality.map, scene.quality.coefficients)
+                                                     : std::string("#define METHOD_DUAL 1\n"));
+  defines += "#define LIGHT_COUNT " + std::to_string(scene.lights.size()) + "\n";
+  if (scene.emission && volume.emits) defines += "#define EMISSION 1\n";
+  if (std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.type != LightType::Directional; }))
+    defines += "#define LOCAL_LIGHTS 1\n";
+  if (!scene.solids.empty()) defines += "#define SOLIDS 1\n";
+  return program("camera.comp", defines);
 }
 
 void Renderer::clearErrors() const {

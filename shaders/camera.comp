@@ -10,6 +10,11 @@
 // the light is extinguished within one step (the lit skin of the medium). With T = e^-tau,
 // e^-tau_a phi(u) = (T_a - e^(-sigma dt) T_b) / u: one exponential per light and step, the
 // light's T at the step's end, which the next step starts from.
+//
+// What a scene does not need is left out at compile time (Renderer::cameraProgram): EMISSION,
+// LOCAL_LIGHTS (point and spot lights) and SOLIDS are defined only for scenes that have them,
+// since llvmpipe executes both sides of a branch under a mask, and the loops over LIGHT_COUNT
+// lights unroll, so each light's state stays in registers.
 #include "common.glsl"
 #include "levels.glsl"
 #include "slices.glsl"
@@ -22,7 +27,6 @@ uniform vec3 cameraForward, cameraRight, cameraUp;
 uniform float tanHalfFovY;
 uniform ivec2 imageSize;
 uniform ivec2 tileOrigin;  // this dispatch's first pixel
-uniform int lightCount;
 uniform vec3 albedo;
 uniform float anisotropy;
 uniform vec3 background;
@@ -37,10 +41,11 @@ uniform float minStepWorld;    // the shortest step either march takes: 1e-6 of 
 // at draft), so only stiff media pay for it.
 const float STIFF_RETRY = 16.0, STIFF_TARGET = 2.0;
 
+#ifdef EMISSION
 // Emission (SPEC §1): a second grid on the density's block, seen along the view ray only.
 layout(binding = EMISSION_BINDING) uniform sampler3D emissionTex;
 layout(binding = BLACKBODY_BINDING) uniform sampler1D blackbodyTex;  // colour over [BLACKBODY_MIN, BLACKBODY_MAX] K
-uniform int emissionMode;      // 0 none, 1 color, 2 blackbody
+uniform int emissionMode;      // 1 color, 2 blackbody
 uniform vec3 emissionScale;    // color: color * intensity; blackbody: intensity in x
 uniform float temperatureScale;
 
@@ -56,8 +61,35 @@ vec3 emissionAt(vec3 v) {
   float t2 = kelvin * kelvin;
   return emissionScale.x * BLACKBODY_SCALE * t2 * t2 * colour;
 }
+#endif
 
 const float TAU_MAX = 80.0;  // optical depths are clamped here: e^-80 is 0 for any output
+
+// Spot cone factor of light L for the unit direction `travel` from the light toward x.
+float spotCone(LightData L, vec3 travel) {
+  float cosInner = L.direction.w, cosOuter = L.params.x, cosAngle = dot(L.direction.xyz, travel);
+  return cosInner > cosOuter ? smoothstep(cosOuter, cosInner, cosAngle) : step(cosOuter, cosAngle);
+}
+
+// Light i as seen from x: unit direction toward the light, arriving radiance scale E, distance.
+vec3 lightArrival(int i, vec3 x, out vec3 toLight, out float distance) {
+  LightData L = lights[i];
+  toLight = -L.direction.xyz;
+  distance = 1e30;
+#ifdef LOCAL_LIGHTS
+  int type = int(L.radiance.w);
+  if (type == 0) return L.radiance.rgb;
+  vec3 offset = L.position.xyz - x;
+  float r2 = dot(offset, offset);
+  distance = sqrt(r2);
+  toLight = distance > 0.0 ? offset / distance : vec3(0.0, 0.0, 1.0);
+  vec3 E = L.radiance.rgb / max(r2, sceneEpsilon * sceneEpsilon);  // finite at the light point itself
+  if (type == 2) E *= spotCone(L, -toLight);
+  return E;
+#else
+  return L.radiance.rgb;
+#endif
+}
 
 // Exact visibility of a light through the solids along a ray from x (offset off surfaces).
 float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
@@ -76,16 +108,12 @@ layout(binding = LIGHT_MAP_BINDING) uniform sampler2DArray lightMaps;
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps;
 
 #if defined(SLICES) || defined(CHANNELS)
-// Optical depth from x toward light i, read from its slices or levels map (0 outside it).
-float lightOpticalDepth(int i, vec3 x) {
-  LightData L = lights[i];
-  vec3 uvFace;
-  float s, texelWorld;
-  if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
+// Optical depth toward light i at depth s of its map at (uv, face), from its slices or levels.
+float mapOpticalDepth(int i, vec3 uvFace, float s) {
 #ifdef SLICES
-  return min(slicesLookup(lightMaps, lightKnots, uvFace, s, L.map.w), TAU_MAX);
+  return min(slicesLookup(lightMaps, lightKnots, uvFace, s, lights[i].map.w), TAU_MAX);
 #else
-  return min(levelsLookup(lightMaps, uvFace, s, L.map.w), TAU_MAX);
+  return min(levelsLookup(lightMaps, uvFace, s, lights[i].map.w), TAU_MAX);
 #endif
 }
 #else
@@ -103,14 +131,11 @@ float texelTransmittance(ivec3 texel, float s, bool transmittanceBasis) {
   return seriesTransmittance(c, warpToU(knots, x01), transmittanceBasis, range.z);
 }
 
-// Optical depth from x toward light i, read from its map (0 outside it). The four nearest
-// texels are reconstructed, then their transmittances blended: texels cover different
-// [Kstart, Kcut] ranges, so blending their coefficients would mix unrelated functions.
-float lightOpticalDepth(int i, vec3 x) {
+// Optical depth toward light i at depth s of its map at (uv, face), from its cosine series.
+// The four nearest texels are reconstructed, then their transmittances blended: texels cover
+// different [Kstart, Kcut] ranges, so blending their coefficients would mix unrelated functions.
+float mapOpticalDepth(int i, vec3 uvFace, float s) {
   LightData L = lights[i];
-  vec3 uvFace;
-  float s, texelWorld;
-  if (!mapCoord(L, x, uvFace, s, texelWorld)) return 0.0;
   int size = int(L.map.y);
   int layer = int(uvFace.z) * LAYERS_PER_FACE;
   vec2 texelPos = uvFace.xy * float(size) - 0.5;
@@ -128,10 +153,19 @@ float lightOpticalDepth(int i, vec3 x) {
 }
 #endif
 
+// Optical depth from x toward light i, read from its map (0 outside it).
+float lightOpticalDepth(int i, vec3 x) {
+  vec3 uvFace;
+  float s, texelWorld;
+  return mapCoord(lights[i], x, uvFace, s, texelWorld) ? mapOpticalDepth(i, uvFace, s) : 0.0;
+}
+
 // Visibility of light i through the solids: the shadow map inside its footprint, an exact
 // ray cast outside it. Surface points (normal != 0) look up a texel and a half off the surface.
 float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
-  if (solidCount == 0) return 1.0;
+#ifndef SOLIDS
+  return 1.0;
+#else
   LightData L = lights[i];
   vec3 uvFace;
   float s, texelWorld;
@@ -141,6 +175,7 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
   vec2 size = vec2(textureSize(shadowMaps, 0).xy);
   float depth = texelFetch(shadowMaps, ivec3(min(uvFace.xy * size, size - 1.0), uvFace.z), 0).r;
   return s <= depth + 2.0 * texelWorld ? 1.0 : 0.0;
+#endif
 }
 
 #else
@@ -178,7 +213,11 @@ float lightOpticalDepth(int i, vec3 x) {
 }
 
 float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
-  return solidCount == 0 ? 1.0 : castShadowRay(x, normal, toLight, distance);
+#ifdef SOLIDS
+  return castShadowRay(x, normal, toLight, distance);
+#else
+  return 1.0;
+#endif
 }
 #endif
 
@@ -190,6 +229,7 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
 // most angularPart radians (at most MAX_ANGULAR_PARTS): a step far from the light spans a
 // tiny angle and takes one part, the few near it as many as their angle needs. A ray through
 // the light point itself (d = 0) takes d = sceneEpsilon, so it stays finite.
+#ifdef LOCAL_LIGHTS
 const int MAX_ANGULAR_PARTS = 64;
 uniform float angularPart;  // radians: finer for a peaked phase function or a sharp cone edge
 
@@ -216,6 +256,48 @@ vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
       angular += weight * cone * henyeyGreenstein(dot(travel, -dir), anisotropy);
     }
   return L.radiance.rgb * (dPhi / d) * angular / (float(parts) * (s1 - s0));
+}
+#endif
+
+// Per view ray and light, set by startRay: a sun's E p, the same all along the ray, and (afm)
+// its map coordinates (u, v, depth), affine in the ray's s: sunMapAt0 + s sunMapPerS, so a
+// step's lookup needs no transform. Point and spot lights (LOCAL_LIGHTS) take neither.
+vec3 sunLit[MAX_LIGHTS], sunMapAt0[MAX_LIGHTS], sunMapPerS[MAX_LIGHTS];
+
+void startRay(vec3 entry, vec3 dir) {
+  for (int i = 0; i < LIGHT_COUNT; ++i) {
+    LightData L = lights[i];
+    sunLit[i] = L.radiance.rgb * henyeyGreenstein(dot(L.direction.xyz, -dir), anisotropy);
+#ifdef METHOD_AFM
+    vec3 p = (L.lightFromLocal * vec4(entry, 1.0)).xyz, perS = mat3(L.lightFromLocal) * dir;
+    sunMapAt0[i] = vec3((p.xy - L.ortho.xy) / L.ortho.zw, p.z - L.map.x);
+    sunMapPerS[i] = vec3(perS.xy / L.ortho.zw, perS.z);
+#endif
+  }
+}
+
+// Optical depth toward light i from entry + s dir on the view ray.
+float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s) {
+#ifdef METHOD_AFM
+  vec3 c = sunMapAt0[i] + s * sunMapPerS[i], uvFace = vec3(c.xy, lights[i].position.w);
+  float depth = c.z, texelWorld;
+  bool inMap = all(greaterThanEqual(c.xy, vec2(0.0))) && all(lessThanEqual(c.xy, vec2(1.0)));
+#ifdef LOCAL_LIGHTS
+  if (lights[i].params.z != 0.0) inMap = mapCoord(lights[i], entry + s * dir, uvFace, depth, texelWorld);
+#endif
+  return inMap ? mapOpticalDepth(i, uvFace, depth) : 0.0;
+#else
+  return lightOpticalDepth(i, entry + s * dir);
+#endif
+}
+
+// E p of light i over the view step [s0, s1]: a sun's from startRay, a point light's
+// integrated along the step.
+vec3 lightOnStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
+#ifdef LOCAL_LIGHTS
+  if (int(lights[i].radiance.w) != 0) return pointLightStep(i, entry, dir, s0, s1);
+#endif
+  return sunLit[i];
 }
 
 // e^-tau_a phi(u) from T_a = e^-tau_a and e^-u = viewStepT T_b / T_a, stable near u = 0.
@@ -286,6 +368,7 @@ void main() {
   // Medium: march [0, sEnd], skipping empty blocks, stopping once the view is opaque. The last
   // thousandth of a step (or of a ray shorter than one) is left out, so each iteration
   // advances by more than a float ulp.
+  startRay(entry, dir);
   vec3 ov = (voxelFromLocal * vec4(entry, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * dir;
   const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
@@ -310,35 +393,48 @@ void main() {
       stepCap = max(STIFF_TARGET / sigma, minStepWorld);
       continue;
     }
-    stepCap = min(viewStepWorld, 2.0 * stepCap);
-    // Emission over the step, exact for constant sigma and j: Tv j (1 - e^-sigma dt) / sigma.
-    if (emissionMode != 0) radiance += viewT * emissionAt(mid) * (sigma > 0.0 ? oneMinusExp(sigma * dt) / sigma : dt);
-    if (sigma <= 0.0) {
-      s += dt;
-      haveStart = false;
-      continue;
-    }
-    if (!haveStart)
-      for (int i = 0; i < lightCount; ++i) {
-        tauStart[i] = lightOpticalDepth(i, entry + s * dir);
-        lightTStart[i] = exp(-tauStart[i]);
+    // Each light's optical depth is read once an iteration, at the step's end. The first lit
+    // step after an empty block or a step without extinction has no depth at its start yet:
+    // that iteration reads it there and only records it, then takes the same step again. So
+    // the march holds one lookup per light, not a second one in a branch, which llvmpipe would
+    // run (masked) on every step.
+    bool starting = LIGHT_COUNT > 0 && sigma > 0.0 && !haveStart;
+    if (!starting) {
+      stepCap = min(viewStepWorld, 2.0 * stepCap);
+#ifdef EMISSION
+      // Emission over the step, exact for constant sigma and j: Tv j (1 - e^-sigma dt) / sigma.
+      radiance += viewT * emissionAt(mid) * (sigma > 0.0 ? oneMinusExp(sigma * dt) / sigma : dt);
+#endif
+      if (sigma <= 0.0) {
+        s += dt;
+        haveStart = false;
+        continue;
       }
+    }
     float viewStepT = exp(-sigma * dt);
-    vec3 x = entry + (s + 0.5 * dt) * dir;
     vec3 inScatter = vec3(0.0);
-    for (int i = 0; i < lightCount; ++i) {
-      vec3 toLight;
-      float distance;
-      vec3 E = lightArrival(i, x, toLight, distance);
-      float tauEnd = lightOpticalDepth(i, entry + (s + dt) * dir), lightTEnd = exp(-tauEnd);
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+      float tauEnd = opticalDepthOnRay(i, entry, dir, starting ? s : s + dt), lightTEnd = exp(-tauEnd);
+      if (starting) {
+        tauStart[i] = tauEnd;
+        lightTStart[i] = lightTEnd;
+        continue;
+      }
       float stepWeight = sigma * dt * attenuatedPhi(sigma * dt + (tauEnd - tauStart[i]), lightTStart[i], lightTEnd, viewStepT);
       tauStart[i] = tauEnd;
       lightTStart[i] = lightTEnd;
-      // E p over the step: at its midpoint for a sun, integrated along it for a point light.
-      vec3 lit = int(lights[i].radiance.w) == 0 ? E * henyeyGreenstein(dot(-toLight, -dir), anisotropy)
-                                                : pointLightStep(i, entry, dir, s, s + dt);
-      if (all(equal(lit, vec3(0.0)))) continue;
-      inScatter += lit * stepWeight * lightVisibility(i, x, vec3(0.0), toLight, distance);
+      vec3 lit = lightOnStep(i, entry, dir, s, s + dt);
+#ifdef SOLIDS
+      vec3 x = entry + (s + 0.5 * dt) * dir, toLight;
+      float distance;
+      lightArrival(i, x, toLight, distance);
+      lit *= lightVisibility(i, x, vec3(0.0), toLight, distance);
+#endif
+      inScatter += lit * stepWeight;
+    }
+    if (starting) {
+      haveStart = true;
+      continue;
     }
     haveStart = true;
     radiance += viewT * albedo * inScatter;
@@ -369,7 +465,7 @@ void main() {
     vec3 x = origin + tSolid * dir;
     vec3 n = dot(solidNormal, dir) > 0.0 ? -solidNormal : solidNormal;
     vec3 shaded = vec3(0.0);
-    for (int i = 0; i < lightCount; ++i) {
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
       vec3 toLight;
       float distance;
       vec3 E = lightArrival(i, x, toLight, distance);

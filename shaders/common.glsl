@@ -139,30 +139,6 @@ float solidHit(vec3 o, vec3 d, float tMin, float tMax, out vec3 normal, out vec3
   return best;
 }
 
-// Spot cone factor of light L for the unit direction `travel` from the light toward x.
-float spotCone(LightData L, vec3 travel) {
-  float cosInner = L.direction.w, cosOuter = L.params.x, cosAngle = dot(L.direction.xyz, travel);
-  return cosInner > cosOuter ? smoothstep(cosOuter, cosInner, cosAngle) : step(cosOuter, cosAngle);
-}
-
-// Light i as seen from x: unit direction toward the light, arriving radiance scale E, distance.
-vec3 lightArrival(int i, vec3 x, out vec3 toLight, out float distance) {
-  LightData L = lights[i];
-  int type = int(L.radiance.w);
-  if (type == 0) {
-    toLight = -L.direction.xyz;
-    distance = 1e30;
-    return L.radiance.rgb;
-  }
-  vec3 offset = L.position.xyz - x;
-  float r2 = dot(offset, offset);
-  distance = sqrt(r2);
-  toLight = distance > 0.0 ? offset / distance : vec3(0.0, 0.0, 1.0);
-  vec3 E = L.radiance.rgb / max(r2, sceneEpsilon * sceneEpsilon);  // finite at the light point itself
-  if (type == 2) E *= spotCone(L, -toLight);
-  return E;
-}
-
 // 1 - exp(-x) without cancellation for small x.
 float oneMinusExp(float x) {
   return x < 1e-3 ? x * (1.0 - 0.5 * x * (1.0 - x / 3.0)) : 1.0 - exp(-x);
