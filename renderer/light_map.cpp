@@ -255,7 +255,7 @@ void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap
   set(program, "lightSteps", scene.quality.lightSteps);
   glBindImageTexture(0, textures.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA16);
   marchAndFill(program, size, faces);
-  map.bytes = std::uint64_t(size) * size * layers * 8;
+  map.bytes = std::uint64_t(size) * size * faces * mapTexelBytes(map.kind, map.coefficientCount);
 }
 
 // Slices (shaders/light_march.comp with SLICES): the same march, then the fill of empty
@@ -277,7 +277,7 @@ void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap
   glBindImageTexture(0, textures.knots.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_RGBA32F);
   glBindImageTexture(1, textures.attenuation.name(), 0, GL_TRUE, 0, GL_READ_WRITE, GL_R16);
   marchAndFill(program, size, faces);
-  map.bytes = std::uint64_t(size) * size * faces * (2 * slices + 16 * kKnotLayers);
+  map.bytes = std::uint64_t(size) * size * faces * mapTexelBytes(map.kind, map.coefficientCount);
 }
 
 // The seed's DCT (shaders/light_map.comp) with tuning.map's variant.
@@ -299,19 +299,29 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
   glBindImageTexture(0, textures.attenuation.name(), 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
   glDispatchCompute(groups(size, 8), groups(size, 8), GLuint(faces));
   glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
-  map.bytes = std::uint64_t(size) * size * layers * 16;
+  map.bytes = std::uint64_t(size) * size * faces * mapTexelBytes(map.kind, map.coefficientCount);
 }
 
 void Renderer::checkMapsFit(const GpuVolume& volume, const Scene& scene) const {
   if (scene.method != Method::Afm) return;
   const MapKind kind = scene.quality.map;
   const long perFace = mapLayersPerFace(kind, scene.quality.coefficients);
+  const std::uint64_t size = std::uint64_t(scene.quality.mapSize);
+  const std::uint64_t texelBytes = mapTexelBytes(kind, scene.quality.coefficients) + (scene.solids.empty() ? 0 : 4);
   long total = 0;
+  std::uint64_t bytes = 0;
   for (const Light& light : scene.lights) {
     LightGpu g = lightBasics(light, volume);
     fitProjection(g, light, volume, scene);
     total += long(g.params.y) * perFace;
+    bytes += std::uint64_t(g.params.y) * size * size * texelBytes;
   }
+  if (bytes > Limits::kMaxMapBytes)
+    throw Error(ErrorCode::InvalidScene, "quality.map_size",
+                "the light maps would take " + std::to_string(bytes >> 20) + " MiB, more than the " +
+                    std::to_string(Limits::kMaxMapBytes >> 20) +
+                    " MiB limit (a point or spot light inside or around the volume has a cube map of 6 faces): "
+                    "lower quality.map_size or quality.coefficients, or use fewer such lights");
   GLint most = 0;
   glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
   if (total > most) throw tooManyMapLayers(total, most);

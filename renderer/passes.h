@@ -18,9 +18,6 @@ namespace haze::pass {
 constexpr int kMaxLights = Limits::kMaxLights;
 static_assert(kMaxLights == 8, "camera.comp keeps the march state of 8 lights in two RGBA images");
 constexpr int kBlock = 8;  // empty-space block edge, in voxels
-constexpr int kWarpSegments = 7;  // slices map: shaders/slices.glsl
-constexpr int kKnotLayers = (kWarpSegments + 1) / 4;
-static_assert((kWarpSegments + 1) % 4 == 0, "the knots K_0 .. K_W fill whole RGBA layers");
 // Texture units: density, block table, light maps, shadow maps, emission, blackbody colours,
 // slices maps' warp knots.
 constexpr int kLightMapUnit = 2, kShadowMapUnit = 3;  // every light's maps, one array each

@@ -1,6 +1,7 @@
 // Strict scene JSON reader: every key is known, every value typed and in range; see scene.h.
 #include "scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -201,7 +202,20 @@ Solid readSolid(const json& value, const std::string& path) {
   return solid;
 }
 
-Quality readQuality(const json& value) {
+// A map size for a scene that gives none: its texels no coarser than a view step (a sun's map
+// spans the box's projection, at most its diagonal, in mapSize texels; the view step is the
+// diagonal over viewSteps), so that more view steps converge to the model, the map's blend of
+// neighbouring texels included. Never below the preset's size, and within a quarter of
+// Limits::kMaxMapBytes for the scene's lights, counting each point or spot light as a cube.
+int mapSizeForSteps(const Quality& q, const std::vector<Light>& lights) {
+  std::uint64_t faces = 0;
+  for (const Light& light : lights) faces += light.type == LightType::Directional ? 1 : 6;
+  const double texelBytes = double(std::max<std::uint64_t>(faces, 1)) * double(mapTexelBytes(q.map, q.coefficients) + 4);
+  const int fits = int(std::sqrt(double(Limits::kMaxMapBytes / 4) / texelBytes));
+  return std::max(q.mapSize, std::min({q.viewSteps, fits, Limits::kMaxMapSize}));
+}
+
+Quality readQuality(const json& value, const std::vector<Light>& lights) {
   if (value.is_string()) return qualityPreset(value.get<std::string>());
   ObjectReader r(value, "quality");
   Quality q = qualityPreset(r.string("preset", "preview"), "quality.preset");
@@ -216,6 +230,7 @@ Quality readQuality(const json& value) {
   } else {
     q.lod = r.integer("lod", q.lod, 0, Quality::kMaxLevel);
   }
+  if (!r.has("map_size")) q.mapSize = mapSizeForSteps(q, lights);
   r.finish();
   return q;
 }
@@ -266,6 +281,13 @@ std::optional<MapKind> mapKindFromName(const std::string& name) {
   return std::nullopt;
 }
 
+std::uint64_t mapTexelBytes(MapKind kind, int coefficients) {
+  const std::uint64_t c = std::uint64_t(coefficients);
+  if (kind == MapKind::Slices) return 2 * c + 16 * kKnotLayers;  // R16 slices, RGBA32F knots
+  if (kind == MapKind::Levels) return 2 * c;                     // RGBA16 channels
+  return 16 * (2 + c / 4);                                       // RGBA32F range, warp, series
+}
+
 const char* mapKindName(MapKind kind) {
   return kind == MapKind::Dct ? "dct" : kind == MapKind::Slices ? "slices" : "levels";
 }
@@ -300,7 +322,7 @@ Scene parseScene(const json& value) {
     for (size_t i = 0; i < solids.size(); ++i) scene.solids.push_back(readSolid(solids[i], "solids[" + std::to_string(i) + "]"));
   }
   if (r.has("emission")) scene.emission = readEmission(r.get("emission"));
-  if (r.has("quality")) scene.quality = readQuality(r.get("quality"));
+  if (r.has("quality")) scene.quality = readQuality(r.get("quality"), scene.lights);
   scene.method = r.choice("method", "afm", {"afm", "dual"}) == "dual" ? Method::Dual : Method::Afm;
   if (r.has("output")) scene.output = readOutput(r.get("output"));
   r.finish();

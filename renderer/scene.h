@@ -1,6 +1,7 @@
 // The scene of ../shared/SPEC.md §2 as typed values, and its strict JSON reader.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -19,6 +20,9 @@ struct Limits {
   static constexpr int kMaxSteps = 4096;
   static constexpr int kMaxLights = 8;
   static constexpr int kMaxSolids = 32;
+  // GPU memory of all light maps (and shadow maps) of one render: a scene beyond it is refused,
+  // naming quality.map_size. A map size the scene leaves out stays within a quarter of it.
+  static constexpr std::uint64_t kMaxMapBytes = std::uint64_t(4) << 30;
   // Positions and points, per coordinate: far beyond any scene, yet their differences and
   // lengths stay finite in double precision.
   static constexpr double kMaxCoordinate = 1e15;
@@ -60,12 +64,18 @@ enum class MapKind {
   Slices,  // the absorbed fraction at equal depth steps between Kstart and Kend (16-bit values)
 };
 
+// The slices map's depth warp: kWarpSegments + 1 knots (shaders/slices.glsl), four to an RGBA
+// layer.
+constexpr int kWarpSegments = 7;
+constexpr int kKnotLayers = (kWarpSegments + 1) / 4;
+static_assert((kWarpSegments + 1) % 4 == 0, "the knots K_0 .. K_W fill whole RGBA layers");
+
 // Values come from qualityPreset, the one table of presets.
 struct Quality {
   static constexpr int kAutoLevel = -1;
   static constexpr int kMaxLevel = 8;  // 256x the file's voxel edge
   std::string preset;
-  int mapSize = 0;
+  int mapSize = 0;  // a scene that gives no map_size gets at least its view steps (parseScene)
   int coefficients = 0;
   int lightSteps = 0;
   int viewSteps = 0;
@@ -79,6 +89,9 @@ struct Quality {
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.
 Quality qualityPreset(const std::string& name, const std::string& field = "quality");
 const char* mapKindName(MapKind kind);
+// The GPU bytes of one texel of one map face of `kind`, as renderer/light_map.cpp allocates
+// them, its shadow map's left out.
+std::uint64_t mapTexelBytes(MapKind kind, int coefficients);
 // The kind mapKindName names `name`, if any.
 std::optional<MapKind> mapKindFromName(const std::string& name);
 

@@ -55,6 +55,29 @@ TEST(Scene, QualityObjectOverridesItsPreset) {
   EXPECT_EQ(s.quality.mapSize, qualityPreset("draft").mapSize);
 }
 
+// A scene that gives no map_size gets a map whose texels are no coarser than a view step, so
+// more view steps converge, map included; within a quarter of the map memory limit, and never
+// smaller than its preset's. A given map_size stays as given.
+TEST(Scene, MapSizeFollowsTheViewStepsUnlessGiven) {
+  auto mapSize = [](const std::string& quality, const std::string& lights = "") {
+    return parseSceneText(R"({"volume": "a", )" + lights + R"("quality": )" + quality + "}").quality.mapSize;
+  };
+  for (const char* preset : {"draft", "preview", "final"})
+    EXPECT_EQ(mapSize(std::string(R"({"preset": ")") + preset + R"("})"), qualityPreset(preset).mapSize) << preset;
+  EXPECT_EQ(mapSize(R"({"view_steps": 100})"), qualityPreset("preview").mapSize);
+  EXPECT_EQ(mapSize(R"({"view_steps": 1000})"), 1000);
+  EXPECT_EQ(mapSize(R"({"view_steps": 4096})"), Limits::kMaxMapSize);
+  EXPECT_EQ(mapSize(R"({"view_steps": 1000, "map_size": 64})"), 64);
+  // Eight point lights, each counted as a cube map: 48 faces of 148 bytes a texel at preview
+  // (56 slices, knots, shadow) fit 388 texels a side in a gigabyte, below preview's own 512;
+  // of 84 bytes at draft (24 slices), 516.
+  std::string points = R"("lights": [)";
+  for (int i = 0; i < Limits::kMaxLights; ++i) points += std::string(i ? ", " : "") + R"({"type": "point", "position": [0, 0, 0]})";
+  points += "], ";
+  EXPECT_EQ(mapSize(R"({"view_steps": 4096})", points), qualityPreset("preview").mapSize);
+  EXPECT_EQ(mapSize(R"({"preset": "draft", "view_steps": 4096})", points), 516);
+}
+
 // A scene without "quality" renders at preview: the preset's values, not other defaults.
 TEST(Scene, MissingQualityIsThePreviewPresetsValues) {
   for (const Quality& q : {parseSceneText(R"({"volume": "a"})").quality, Scene{}.quality}) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <map>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -138,6 +139,28 @@ TEST(Stability, ManyCubeMappedLightsAreRefusedClearlyOrRendered) {
   }
   scene.quality.map = MapKind::Levels;
   EXPECT_EQ(invalidPixels(renderFile(cube(16, 1.0 / 16), scene)), 0);
+}
+
+// Maps beyond the memory limit (Limits::kMaxMapBytes) are refused before any is built, naming
+// quality.map_size: eight cube maps of 2048 texels a side would take 9 GiB. The levels map
+// keeps the layer count within llvmpipe's, so the memory check is the one that refuses.
+TEST(Stability, MapsBeyondTheMemoryLimitAreRefusedBeforeAnyIsBuilt) {
+  Scene scene = smallScene();
+  scene.quality.mapSize = Limits::kMaxMapSize;
+  scene.quality.map = MapKind::Levels;
+  scene.lights.clear();
+  for (int i = 0; i < Limits::kMaxLights; ++i)
+    scene.lights.push_back(pointLight(glm::dvec3(0.3 + 0.05 * i, 0.45, 0.5), 0.05));
+  PassTimes times;
+  try {
+    renderFile(cube(16, 1.0 / 16), scene, &times);
+    ADD_FAILURE() << "rendered";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidScene) << e.what();
+    EXPECT_EQ(e.subject(), "quality.map_size") << e.what();
+    EXPECT_NE(std::string(e.what()).find("MiB limit"), std::string::npos) << e.what();
+  }
+  for (const auto& [pass, ms] : times.ms) EXPECT_EQ(pass.rfind("light_map", 0), std::string::npos) << "refused after building maps";
 }
 
 TEST(Stability, OneVoxelGrid) {
@@ -288,6 +311,46 @@ TEST(Stability, ExtremeDensitiesAnisotropyAndFieldOfView) {
   camera.fovYDeg = 0.01;
   narrow.camera = camera;
   checkBoth(cube(16, 1.0 / 16), narrow, "fov-0.01");
+}
+
+// The density-1e5 checkerboard of the test above: voxel-sharp shadows, tau up to 1e8 a voxel.
+// With light and view steps doubled together and map_size left to follow them (parseScene),
+// each doubling changes the image less than the one before, in both methods, and afm comes
+// closer to dual: its 4-texel blend across the shadow edges shrinks with the texels.
+TEST(Stability, VoxelSharpShadowsConvergeInBothMethodsAsTheStepsGrow) {
+  GridSpec spec;
+  spec.max = glm::ivec3(15);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 16));
+  spec.value = [](glm::ivec3 i) { return (i.x + i.y + i.z) % 3 == 0 ? 1000.0f : 0.5f; };
+  auto file = writeVdb("checkerboard.vdb", {spec});
+  std::map<Method, std::vector<Image>> images;
+  for (int steps : {128, 256, 512, 1024}) {
+    Scene scene = parseSceneText(R"({"volume": "checkerboard", "medium": {"density_scale": 1e5}, "quality": {"preset": "draft", )"
+                                 R"("light_steps": )" + std::to_string(steps) + R"(, "view_steps": )" + std::to_string(steps) +
+                                 R"(}, "output": {"width": 48, "height": 27}})");
+    EXPECT_EQ(scene.quality.mapSize, std::max(steps, qualityPreset("draft").mapSize));
+    for (Method method : {Method::Afm, Method::Dual}) {
+      scene.method = method;
+      images[method].push_back(renderFile(file, scene));
+      EXPECT_EQ(invalidPixels(images[method].back()), 0);
+    }
+  }
+  for (Method method : {Method::Afm, Method::Dual}) {
+    const std::vector<Image>& im = images[method];
+    for (std::size_t i = 2; i < im.size(); ++i) {
+      double before = relativeRmse(im[i - 1], im[i - 2]), now = relativeRmse(im[i], im[i - 1]);
+      std::cout << methodName(method) << ": doubling to " << (128 << i) << " steps changes the image by " << now
+                << " (the doubling before: " << before << ")\n";
+      EXPECT_LT(now, before) << methodName(method) << " at " << (128 << i) << " steps";
+    }
+  }
+  std::vector<double> afmToDual;
+  for (std::size_t i = 0; i < images[Method::Afm].size(); ++i)
+    afmToDual.push_back(relativeRmse(images[Method::Afm][i], images[Method::Dual][i]));
+  std::cout << "afm against dual at 128 / 256 / 512 / 1024 steps: " << afmToDual[0] << " / " << afmToDual[1] << " / "
+            << afmToDual[2] << " / " << afmToDual[3] << "\n";
+  EXPECT_LT(afmToDual[3], 0.6 * afmToDual[2]);
+  EXPECT_LT(afmToDual[2], 0.6 * afmToDual[1]);
 }
 
 TEST(Stability, CameraOnTheBoundaryThinSlabAndRodEndOn) {
