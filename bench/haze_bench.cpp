@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,7 +50,7 @@ int main(int argc, char** argv) {
   std::string file = HAZE_BENCH_VOLUME;
   int runs = 5, width = 640, height = 360, referenceSteps = 1024;
   std::vector<std::string> presets = {"draft", "preview", "final"};
-  std::vector<MapKind> maps = {MapKind::Levels, MapKind::Slices, MapKind::Dct};
+  std::vector<MapKind> maps(std::begin(kMapKinds), std::end(kMapKinds));
   bool presetsOnly = false;
   CommandLine options("haze-bench");
   options.value("--volume", "FILE", "the volume (default tests/data/ImageEngine_cortex_smoke.vdb)", text(file));

@@ -5,6 +5,7 @@
 // (analyseLightMap: range violations before clamping, rises of the transmittance). Dual at
 // the same quality is in the table as the baseline. Times are medians of --runs (3) runs.
 //   haze-stability OUT.csv [--preset NAME] [--width W --height H] [--runs N] [--case NAME]
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -146,6 +147,19 @@ int main(int argc, char** argv) {
   options.value("--case", "NAME", "only the case of this name (default: all)", text(only));
   if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
   try {
+    qualityPreset(preset, "--preset");
+  } catch (const std::exception& e) {
+    std::cerr << "haze-stability: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    std::vector<Case> all = cases(HAZE_BENCH_DATA_DIR);
+    if (!only.empty() && std::none_of(all.begin(), all.end(), [&](const Case& c) { return c.name == only; })) {
+      std::string names;
+      for (const Case& c : all) names += (names.empty() ? "'" : ", '") + c.name + "'";
+      std::cerr << "haze-stability: --case: no case named '" << only << "' (the cases: " << names << ")\n";
+      return 2;
+    }
     EglContext context;
     Renderer renderer;
     std::ofstream csv(csvPath);
@@ -153,7 +167,7 @@ int main(int argc, char** argv) {
            "max_rise,mean_rise,map_ms,camera_ms,reference_self_rmse\n";
     std::fprintf(stderr, "haze-stability: %s, %dx%d, preset %s\n", context.info().renderer.c_str(), width, height,
                  preset.c_str());
-    for (Case& c : cases(HAZE_BENCH_DATA_DIR)) {
+    for (Case& c : all) {
       if (!only.empty() && c.name != only) continue;
       GpuVolume gpu = renderer.upload(c.volume);
       Scene scene = c.scene;

@@ -224,7 +224,9 @@ Quality readQuality(const json& value, const std::vector<Light>& lights) {
   if (q.coefficients % 4 != 0) bad("quality.coefficients", "must be a multiple of 4");
   q.lightSteps = r.integer("light_steps", q.lightSteps, 1, Limits::kMaxSteps);
   q.viewSteps = r.integer("view_steps", q.viewSteps, 1, Limits::kMaxSteps);
-  q.map = *mapKindFromName(r.choice("map", mapKindName(q.map), {"levels", "dct", "slices"}));
+  std::vector<std::string> mapNames;
+  for (MapKind kind : kMapKinds) mapNames.push_back(mapKindName(kind));
+  q.map = *mapKindFromName(r.choice("map", mapKindName(q.map), mapNames));
   if (r.has("lod") && r.get("lod").is_string()) {
     if (r.get("lod") != "auto") bad("quality.lod", "must be \"auto\" or an integer in [0, " + std::to_string(Quality::kMaxLevel) + "]");
   } else {
@@ -276,7 +278,7 @@ Quality qualityPreset(const std::string& name, const std::string& field) {
 }
 
 std::optional<MapKind> mapKindFromName(const std::string& name) {
-  for (MapKind kind : {MapKind::Levels, MapKind::Slices, MapKind::Dct})
+  for (MapKind kind : kMapKinds)
     if (name == mapKindName(kind)) return kind;
   return std::nullopt;
 }

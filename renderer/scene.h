@@ -63,6 +63,7 @@ enum class MapKind {
   Dct,     // the seed's cosine series of optical depth (32-bit values)
   Slices,  // the absorbed fraction at equal depth steps between Kstart and Kend (16-bit values)
 };
+constexpr MapKind kMapKinds[] = {MapKind::Levels, MapKind::Slices, MapKind::Dct};
 
 // The slices map's depth warp: kWarpSegments + 1 knots (shaders/slices.glsl), four to an RGBA
 // layer.

@@ -56,6 +56,8 @@ expect 2 "haze-bench: --width: must be a positive integer, not '-640'" haze-benc
 expect 2 "haze-bench: --reference-steps: needs a value" haze-bench --reference-steps
 expect 2 "haze-stability: missing OUT.csv" haze-stability --runs 3
 expect 2 "haze-stability: --height: must be a positive integer, not '9O'" haze-stability out.csv --height 9O
+expect 2 "haze-stability: --case: no case named 'nope'" haze-stability out.csv --case nope
+expect 2 "haze-stability: --preset: must be one of draft, preview, final" haze-stability out.csv --preset fast
 expect 2 "haze-sweep: missing OUT.csv" haze-sweep
 expect 2 "haze-sweep: --runs: must be at most 2147483647, not '9999999999'" haze-sweep out.csv --runs 9999999999
 
