@@ -31,6 +31,26 @@ Light pointLight(glm::dvec3 position, double intensity = 1) {
   return light;
 }
 
+// A draft scene lit by the most point lights a scene may have, all inside the 16³ cube: one
+// cube map each.
+Scene pointLightsInside() {
+  Scene scene = smallScene();
+  scene.lights.clear();
+  for (int i = 0; i < Limits::kMaxLights; ++i)
+    scene.lights.push_back(pointLight(glm::dvec3(0.3 + 0.05 * i, 0.45, 0.5), 0.05));
+  return scene;
+}
+
+// A 16³ checkerboard of density 1000 every third voxel (by x + y + z) and 0.5 between: shadows
+// sharp at the voxel scale.
+std::filesystem::path checkerboard() {
+  GridSpec spec;
+  spec.max = glm::ivec3(15);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 16));
+  spec.value = [](glm::ivec3 i) { return (i.x + i.y + i.z) % 3 == 0 ? 1000.0f : 0.5f; };
+  return writeVdb("checkerboard.vdb", {spec});
+}
+
 // Renders with both methods at the scene's quality and with dual at fine steps (the
 // reference), checks every pixel of each, and checks that afm is no further from the reference
 // than dual at the same quality is, give or take 3% relative RMSE: the draft map's own budget
@@ -121,12 +141,9 @@ TEST(Stability, PointLightAndCameraInsideTheVolume) {
 // naming `lights` and saying what to change, never a GPU failure; with the levels map it
 // renders. A GPU with larger 3D textures renders both. (16-texel maps keep the test quick.)
 TEST(Stability, ManyCubeMappedLightsAreRefusedClearlyOrRendered) {
-  Scene scene = smallScene();
+  Scene scene = pointLightsInside();
   scene.quality.mapSize = 16;
   scene.quality.coefficients = Limits::kMaxCoefficients;
-  scene.lights.clear();
-  for (int i = 0; i < Limits::kMaxLights; ++i)
-    scene.lights.push_back(pointLight(glm::dvec3(0.3 + 0.05 * i, 0.45, 0.5), 0.05));
   PassTimes times;
   try {
     EXPECT_EQ(invalidPixels(renderFile(cube(16, 1.0 / 16), scene, &times)), 0);
@@ -145,12 +162,9 @@ TEST(Stability, ManyCubeMappedLightsAreRefusedClearlyOrRendered) {
 // quality.map_size: eight cube maps of 2048 texels a side would take 9 GiB. The levels map
 // keeps the layer count within llvmpipe's, so the memory check is the one that refuses.
 TEST(Stability, MapsBeyondTheMemoryLimitAreRefusedBeforeAnyIsBuilt) {
-  Scene scene = smallScene();
+  Scene scene = pointLightsInside();
   scene.quality.mapSize = Limits::kMaxMapSize;
   scene.quality.map = MapKind::Levels;
-  scene.lights.clear();
-  for (int i = 0; i < Limits::kMaxLights; ++i)
-    scene.lights.push_back(pointLight(glm::dvec3(0.3 + 0.05 * i, 0.45, 0.5), 0.05));
   PassTimes times;
   try {
     renderFile(cube(16, 1.0 / 16), scene, &times);
@@ -289,11 +303,7 @@ TEST(Stability, TinyAndHugeScalesFarFromTheOriginRenderLikeUnitScale) {
 }
 
 TEST(Stability, ExtremeDensitiesAnisotropyAndFieldOfView) {
-  GridSpec spec;
-  spec.max = glm::ivec3(15);
-  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 16));
-  spec.value = [](glm::ivec3 i) { return (i.x + i.y + i.z) % 3 == 0 ? 1000.0f : 0.5f; };
-  auto file = writeVdb("extreme.vdb", {spec});
+  auto file = checkerboard();
   Scene scene = smallScene();
   scene.densityScale = 1e5;
   checkBoth(file, scene, "density-1e5-values-1e3", false);
@@ -313,16 +323,12 @@ TEST(Stability, ExtremeDensitiesAnisotropyAndFieldOfView) {
   checkBoth(cube(16, 1.0 / 16), narrow, "fov-0.01");
 }
 
-// The density-1e5 checkerboard of the test above: voxel-sharp shadows, tau up to 1e8 a voxel.
+// The density-1e5 checkerboard of the test above: tau up to 1e8 a voxel.
 // With light and view steps doubled together and map_size left to follow them (parseScene),
 // each doubling changes the image less than the one before, in both methods, and afm comes
 // closer to dual: its 4-texel blend across the shadow edges shrinks with the texels.
 TEST(Stability, VoxelSharpShadowsConvergeInBothMethodsAsTheStepsGrow) {
-  GridSpec spec;
-  spec.max = glm::ivec3(15);
-  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(1.0 / 16));
-  spec.value = [](glm::ivec3 i) { return (i.x + i.y + i.z) % 3 == 0 ? 1000.0f : 0.5f; };
-  auto file = writeVdb("checkerboard.vdb", {spec});
+  auto file = checkerboard();
   std::map<Method, std::vector<Image>> images;
   for (int steps : {128, 256, 512, 1024}) {
     Scene scene = parseSceneText(R"({"volume": "checkerboard", "medium": {"density_scale": 1e5}, "quality": {"preset": "draft", )"
