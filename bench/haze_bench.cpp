@@ -102,6 +102,15 @@ int main(int argc, char** argv) {
       std::printf("| %s (map %d, %d values, %d light / %d view steps) | unlit march | %.1f | 1.00 | %.2f | |\n",
                   preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, floorMs, floorMs / dualMs);
       scene.method = Method::Afm;
+      // The light's arithmetic without the lookup: afm with a stand-in for every map read.
+      {
+        Renderer standIn;
+        standIn.tuning.mapLookup = false;
+        LightMap map = standIn.buildLightMap(gpu, scene, 0, ignored);
+        double mathMs = timePass(runs, "camera", [&](PassTimes& t) { standIn.render(gpu, scene, {&map}, t); });
+        std::printf("| %s | afm without map lookups (light arithmetic only) | %.1f | %.2f | %.2f | |\n", preset, mathMs,
+                    mathMs / floorMs, mathMs / dualMs);
+      }
       for (MapKind kind : maps) {
         scene.quality.map = kind;
         const char* name = mapKindName(kind);

@@ -180,10 +180,12 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const long pointLights = long(std::count_if(scene.lights.begin(), scene.lights.end(),
                                               [](const Light& l) { return l.type != LightType::Directional; }));
   const long angularLoops = pointLights * 3 * (long(std::ceil(M_PI / kMinAngularPart)) + 1);
-  const int chunkIterations = int(std::max(1L, (kLoopBudget - angularLoops) / perStep));
+  // The first chunk also reads each light's depth where the ray enters, before its steps.
+  const int chunkIterations = int(std::max(1L, (kLoopBudget - angularLoops - perStep) / perStep));
   // Each iteration advances >= half a step, but for the retries of optically thick steps and
-  // the doublings after them (camera.comp), where a ray dies within a few, and the iterations
-  // that start a run of lit steps, at most one for each empty block or unlit step before it.
+  // the doublings after them (camera.comp), where a ray dies within a few, and in dual the
+  // iterations that start a run of lit steps, at most one for each empty block or unlit step
+  // before it.
   const int maxIterations = 3 * scene.quality.viewSteps + 80;
   const int chunks = (maxIterations + chunkIterations - 1) / chunkIterations;
   set(program, "chunkIterations", chunkIterations);

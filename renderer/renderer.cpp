@@ -101,6 +101,7 @@ unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) co
   if (std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.type != LightType::Directional; }))
     defines += "#define LOCAL_LIGHTS 1\n";
   if (!scene.solids.empty()) defines += "#define SOLIDS 1\n";
+  if (!tuning.mapLookup) defines += "#define NO_MAP_LOOKUP 1\n";
   return program("camera.comp", defines);
 }
 

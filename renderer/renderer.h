@@ -90,6 +90,10 @@ struct RenderTuning {
   VolumeLayout layout = VolumeLayout::Auto;
   bool skipEmpty = true;  // jump over empty blocks of the max-density grid
   bool earlyStop = true;  // stop a view ray once its transmittance falls below 1e-4
+  // false: afm's camera pass takes a stand-in for every map lookup (optical depth a linear
+  // function of the map depth, no fetch), so a benchmark can tell the light's arithmetic from
+  // the lookup's cost. Images are wrong then.
+  bool mapLookup = true;
 };
 
 // The GL textures of a GpuVolume and of a LightMap (renderer/passes.h), freed with the last

@@ -285,7 +285,11 @@ float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s) {
 #ifdef LOCAL_LIGHTS
   if (lights[i].params.z != 0.0) inMap = mapCoord(lights[i], entry + s * dir, uvFace, depth, texelWorld);
 #endif
+#ifdef NO_MAP_LOOKUP
+  return inMap ? 0.01 * depth : 0.0;  // RenderTuning::mapLookup: a benchmark's stand-in
+#else
   return inMap ? mapOpticalDepth(i, uvFace, depth) : 0.0;
+#endif
 #else
   return lightOpticalDepth(i, entry + s * dir);
 #endif
@@ -299,6 +303,17 @@ vec3 lightOnStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
 #endif
   return sunLit[i];
 }
+
+#ifdef METHOD_AFM
+// A map lookup costs about what a density fetch does, so every iteration takes one at its
+// end, across empty blocks and unlit steps too, and each step starts from the depths the one
+// before it ended at (the ray's entry: read before the march).
+const bool LOOKUP_EVERY_STEP = true;
+#else
+// A light march costs far more: empty blocks and unlit steps take none, and the first lit step
+// after them reads the depths at its start, records them, and takes the same step again.
+const bool LOOKUP_EVERY_STEP = false;
+#endif
 
 // e^-tau_a phi(u) from T_a = e^-tau_a and e^-u = viewStepT T_b / T_a, stable near u = 0.
 float attenuatedPhi(float u, float lightTStart, float lightTEnd, float viewStepT) {
@@ -343,12 +358,16 @@ void main() {
   vec3 entry = origin + t0 * dir;
   vec3 radiance = vec3(0.0);
   float viewT = 1.0, s = 0.0, sEnd;
-  bool haveStart = false;  // tauStart holds each light's optical depth at s
   float tauStart[MAX_LIGHTS], lightTStart[MAX_LIGHTS];  // each light's tau and T = e^-tau at s
+  for (int i = 0; i < MAX_LIGHTS; ++i) tauStart[i] = 0.0;
+  bool haveStart = LOOKUP_EVERY_STEP;  // tauStart holds each light's optical depth at s
+  startRay(entry, dir);
   if (firstChunk == 1) {
     vec3 n, a;
     sEnd = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a)) - t0;
     if (!(box.y > t0)) addCount(MISSED_BOX, 1u);
+    if (LOOKUP_EVERY_STEP)
+      for (int i = 0; i < LIGHT_COUNT; ++i) tauStart[i] = opticalDepthOnRay(i, entry, dir, 0.0);
   } else {
     vec4 range = imageLoad(marchRange, pixel);
     if (range.w == 1.0) return;
@@ -359,16 +378,13 @@ void main() {
     sEnd = range.y;
     haveStart = range.z == 1.0;
     vec4 depthsA = imageLoad(lightDepthsA, pixel), depthsB = imageLoad(lightDepthsB, pixel);
-    for (int i = 0; i < MAX_LIGHTS; ++i) {
-      tauStart[i] = i < 4 ? depthsA[i] : depthsB[i - 4];
-      lightTStart[i] = exp(-tauStart[i]);
-    }
+    for (int i = 0; i < LIGHT_COUNT; ++i) tauStart[i] = i < 4 ? depthsA[i] : depthsB[i - 4];
   }
+  for (int i = 0; i < LIGHT_COUNT; ++i) lightTStart[i] = exp(-tauStart[i]);
 
   // Medium: march [0, sEnd], skipping empty blocks, stopping once the view is opaque. The last
   // thousandth of a step (or of a ray shorter than one) is left out, so each iteration
   // advances by more than a float ulp.
-  startRay(entry, dir);
   vec3 ov = (voxelFromLocal * vec4(entry, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * dir;
   const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
@@ -380,37 +396,37 @@ void main() {
     vec3 mid = ov + (s + 0.5 * dt) * dv;
     // A step whose midpoint lies in an empty block would sample nothing: jump to the block's
     // exit instead. The exit lies beyond the midpoint, so every iteration advances >= dt / 2.
-    if (skipEmpty == 1 && blockEntry(blockOf(mid)).x == 0u) {
-      s = max(blockExit(ov, dv, mid), s + 0.5 * dt);
-      haveStart = false;
+    bool skip = skipEmpty == 1 && blockEntry(blockOf(mid)).x == 0u;
+    float sigma = 0.0;
+    bool starting = false;  // dual: this iteration only reads the depths at s
+    if (skip) {
+      dt = max(blockExit(ov, dv, mid), s + 0.5 * dt) - s;
       stepCap = viewStepWorld;
       ++skipCount;
-      continue;
-    }
-    ++sampleCount;
-    float sigma = sigmaAtVoxel(mid);
-    if (sigma * dt > STIFF_RETRY && dt > 1.5 * minStepWorld) {
-      stepCap = max(STIFF_TARGET / sigma, minStepWorld);
-      continue;
-    }
-    // Each light's optical depth is read once an iteration, at the step's end. The first lit
-    // step after an empty block or a step without extinction has no depth at its start yet:
-    // that iteration reads it there and only records it, then takes the same step again. So
-    // the march holds one lookup per light, not a second one in a branch, which llvmpipe would
-    // run (masked) on every step.
-    bool starting = LIGHT_COUNT > 0 && sigma > 0.0 && !haveStart;
-    if (!starting) {
-      stepCap = min(viewStepWorld, 2.0 * stepCap);
-#ifdef EMISSION
-      // Emission over the step, exact for constant sigma and j: Tv j (1 - e^-sigma dt) / sigma.
-      radiance += viewT * emissionAt(mid) * (sigma > 0.0 ? oneMinusExp(sigma * dt) / sigma : dt);
-#endif
-      if (sigma <= 0.0) {
-        s += dt;
-        haveStart = false;
+    } else {
+      ++sampleCount;
+      sigma = sigmaAtVoxel(mid);
+      if (sigma * dt > STIFF_RETRY && dt > 1.5 * minStepWorld) {
+        stepCap = max(STIFF_TARGET / sigma, minStepWorld);
         continue;
       }
+      starting = !LOOKUP_EVERY_STEP && LIGHT_COUNT > 0 && sigma > 0.0 && !haveStart;
+      if (!starting) {
+        stepCap = min(viewStepWorld, 2.0 * stepCap);
+#ifdef EMISSION
+        // Emission over the step, exact for constant sigma and j: Tv j (1 - e^-sigma dt) / sigma.
+        radiance += viewT * emissionAt(mid) * (sigma > 0.0 ? oneMinusExp(sigma * dt) / sigma : dt);
+#endif
+      }
     }
+    if (!LOOKUP_EVERY_STEP && sigma <= 0.0) {
+      s += dt;
+      haveStart = false;
+      continue;
+    }
+    // Each light's optical depth is read once an iteration, at the step's end (see
+    // LOOKUP_EVERY_STEP), so the march holds one lookup per light, not a second one in a
+    // branch, which llvmpipe would run (masked) on every step.
     float viewStepT = exp(-sigma * dt);
     vec3 inScatter = vec3(0.0);
     for (int i = 0; i < LIGHT_COUNT; ++i) {
@@ -432,11 +448,8 @@ void main() {
 #endif
       inScatter += lit * stepWeight;
     }
-    if (starting) {
-      haveStart = true;
-      continue;
-    }
     haveStart = true;
+    if (starting) continue;
     radiance += viewT * albedo * inScatter;
     viewT *= viewStepT;
     s += dt;
