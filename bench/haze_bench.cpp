@@ -185,6 +185,28 @@ int main(int argc, char** argv) {
     double floorMs = cameraMs(renderer, floorScene, floorMap);
     std::printf("| no solids (a floor plane added) | shadow map + camera | %.1f | %.1f | %.2fx |\n", onMs,
                 shadowMs + floorMs, (shadowMs + floorMs) / onMs);
+
+    // View steps that adapt to the extinction (RenderTuning::viewStepOpticalDepth) against
+    // more uniform ones, at preview's map and light steps.
+    std::printf("\n| view steps | afm camera ms | afm error | dual camera ms | dual error | samples a ray (afm) |\n"
+                "|---|---:|---:|---:|---:|---:|\n");
+    for (auto [steps, depth] : {std::pair{192, 0.0}, {384, 0.0}, {768, 0.0}, {192, 2.0}, {192, 1.0}, {192, 0.5}}) {
+      Renderer adaptive;
+      adaptive.tuning.viewStepOpticalDepth = depth;
+      Scene s = scene;
+      s.quality.viewSteps = steps;
+      s.method = Method::Afm;
+      double afmMs = cameraMs(adaptive, s, map);
+      PassTimes afmTimes;
+      double afmError = relativeRmse(adaptive.render(gpu, s, {&map}, afmTimes), reference);
+      s.method = Method::Dual;
+      double dualMs = timePass(runs, "camera", [&](PassTimes& t) { adaptive.renderScene(gpu, s, t); });
+      double dualError = relativeRmse(adaptive.renderScene(gpu, s, ignored), reference);
+      std::string name = std::to_string(steps) + (depth > 0 ? ", optical depth <= " + std::to_string(depth).substr(0, 3) : "");
+      std::printf("| %s | %.1f | %.4f | %.1f | %.4f | %.1f |\n", name.c_str(), afmMs, afmError, dualMs, dualError,
+                  double(afmTimes.march.samples) / double(afmTimes.march.rays));
+      std::fflush(stdout);
+    }
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "haze-bench: " << e.what() << "\n";

@@ -186,7 +186,8 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   // the doublings after them (camera.comp), where a ray dies within a few, and in dual the
   // iterations that start a run of lit steps, at most one for each empty block or unlit step
   // before it.
-  const int maxIterations = 3 * scene.quality.viewSteps + 80;
+  // Steps capped by optical depth (RenderTuning::viewStepOpticalDepth) may take many more.
+  const int maxIterations = (3 * scene.quality.viewSteps + 80) * (tuning.viewStepOpticalDepth > 0 ? 16 : 1);
   const int chunks = (maxIterations + chunkIterations - 1) / chunkIterations;
   set(program, "chunkIterations", chunkIterations);
   // Tiles keep each dispatch short (GPU watchdogs) and let llvmpipe spread them over cores.

@@ -102,6 +102,7 @@ unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) co
     defines += "#define LOCAL_LIGHTS 1\n";
   if (!scene.solids.empty()) defines += "#define SOLIDS 1\n";
   if (!tuning.mapLookup) defines += "#define NO_MAP_LOOKUP 1\n";
+  if (tuning.viewStepOpticalDepth > 0) defines += "#define STEP_OPTICAL_DEPTH " + glslFloat(tuning.viewStepOpticalDepth) + "\n";
   return program("camera.comp", defines);
 }
 

@@ -94,6 +94,9 @@ struct RenderTuning {
   // function of the map depth, no fetch), so a benchmark can tell the light's arithmetic from
   // the lookup's cost. Images are wrong then.
   bool mapLookup = true;
+  // > 0: a view step is at most this optical depth at its block's largest extinction (the
+  // steps adapt to the extinction; a benchmark compares them with more uniform steps).
+  double viewStepOpticalDepth = 0;
 };
 
 // The GL textures of a GpuVolume and of a LightMap (renderer/passes.h), freed with the last

@@ -304,14 +304,15 @@ vec3 lightOnStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
   return sunLit[i];
 }
 
-#ifdef METHOD_AFM
-// A map lookup costs about what a density fetch does, so every iteration takes one at its
-// end, across empty blocks and unlit steps too, and each step starts from the depths the one
-// before it ended at (the ray's entry: read before the march).
+#if defined(METHOD_AFM) && defined(SLICES)
+// A slices lookup costs about two density fetches, so every iteration takes one at its end,
+// across empty blocks and unlit steps too, and each step starts from the depths the one before
+// it ended at (the ray's entry: read before the march).
 const bool LOOKUP_EVERY_STEP = true;
 #else
-// A light march costs far more: empty blocks and unlit steps take none, and the first lit step
-// after them reads the depths at its start, records them, and takes the same step again.
+// A light march, or a levels or DCT lookup, costs far more (measured: haze-bench): empty blocks
+// and unlit steps take none, and the first lit step after them reads the depths at its start,
+// records them, and takes the same step again.
 const bool LOOKUP_EVERY_STEP = false;
 #endif
 
@@ -394,9 +395,18 @@ void main() {
   for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > opaque; ++iteration) {
     float dt = min(stepCap, sEnd - s);
     vec3 mid = ov + (s + 0.5 * dt) * dv;
+    uint blockMax = blockEntry(blockOf(mid)).x;
+#ifdef STEP_OPTICAL_DEPTH
+    // RenderTuning::viewStepOpticalDepth: shorter steps where the block is dense.
+    float sigmaMax = densityScale * uintBitsToFloat(blockMax);
+    if (sigmaMax * dt > STEP_OPTICAL_DEPTH) {
+      dt = max(STEP_OPTICAL_DEPTH / sigmaMax, minStepWorld);
+      mid = ov + (s + 0.5 * dt) * dv;
+    }
+#endif
     // A step whose midpoint lies in an empty block would sample nothing: jump to the block's
     // exit instead. The exit lies beyond the midpoint, so every iteration advances >= dt / 2.
-    bool skip = skipEmpty == 1 && blockEntry(blockOf(mid)).x == 0u;
+    bool skip = skipEmpty == 1 && blockMax == 0u;
     float sigma = 0.0;
     bool starting = false;  // dual: this iteration only reads the depths at s
     if (skip) {
