@@ -92,39 +92,50 @@ int main(int argc, char** argv) {
     for (const std::string& name : presets) {
       const char* preset = name.c_str();
       scene.quality = qualityPreset(preset);
-      Scene unlit = scene;
+      // Every pass of the preset's rows, timed in turns (bench::timeInTurns): the unlit march,
+      // dual, afm (slices) with a stand-in for every map read (the light's arithmetic without
+      // the lookup), then each map's build and its camera pass with the map built.
+      Scene unlit = scene, dual = scene, arithmetic = scene;
       unlit.lights.clear();
-      double floorMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.renderScene(gpu, unlit, t); });
-      scene.method = Method::Dual;
-      double dualMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.renderScene(gpu, scene, t); });
-      double dualError = relativeRmse(renderer.renderScene(gpu, scene, ignored), reference);
+      dual.method = Method::Dual;
+      arithmetic.method = Method::Afm;
+      arithmetic.quality.map = MapKind::Slices;
+      Renderer standIn;
+      standIn.tuning.mapLookup = false;
+      std::vector<Scene> afm(maps.size(), scene);
+      std::vector<LightMap> built;
+      for (std::size_t k = 0; k < maps.size(); ++k) {
+        afm[k].method = Method::Afm;
+        afm[k].quality.map = maps[k];
+        built.push_back(renderer.buildLightMap(gpu, afm[k], 0, ignored));
+      }
+      const LightMap standInMap = standIn.buildLightMap(gpu, arithmetic, 0, ignored);
+      std::vector<std::function<double()>> calls = {
+          [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, unlit, t); }); },
+          [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, dual, t); }); },
+          [&] { return bench::passMs("camera", [&](PassTimes& t) { standIn.render(gpu, arithmetic, {&standInMap}, t); }); }};
+      for (std::size_t k = 0; k < maps.size(); ++k) {
+        calls.push_back([&, k] { return bench::passMs("light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, afm[k], 0, t); }); });
+        calls.push_back([&, k] { return bench::passMs("camera", [&](PassTimes& t) { renderer.render(gpu, afm[k], {&built[k]}, t); }); });
+      }
+      const std::vector<double> ms = bench::timeInTurns(runs, calls);
+      const double floorMs = ms[0], dualMs = ms[1];
       const Quality& q = scene.quality;
       std::printf("| %s (map %d, %d values, %d light / %d view steps) | unlit march | %.1f | 1.00 | %.2f | |\n",
                   preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, floorMs, floorMs / dualMs);
-      scene.method = Method::Afm;
-      // The light's arithmetic without the lookup: afm with a stand-in for every map read.
-      {
-        Renderer standIn;
-        standIn.tuning.mapLookup = false;
-        LightMap map = standIn.buildLightMap(gpu, scene, 0, ignored);
-        double mathMs = timePass(runs, "camera", [&](PassTimes& t) { standIn.render(gpu, scene, {&map}, t); });
-        std::printf("| %s | afm without map lookups (light arithmetic only) | %.1f | %.2f | %.2f | |\n", preset, mathMs,
-                    mathMs / floorMs, mathMs / dualMs);
-      }
-      for (MapKind kind : maps) {
-        scene.quality.map = kind;
-        const char* name = mapKindName(kind);
-        double mapMs = timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });
-        LightMap map = renderer.buildLightMap(gpu, scene, 0, ignored);
-        double afmMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.render(gpu, scene, {&map}, t); });
-        double afmError = relativeRmse(renderer.render(gpu, scene, {&map}, ignored), reference);
+      std::printf("| %s | afm without map lookups (light arithmetic only) | %.1f | %.2f | %.2f | |\n", preset, ms[2],
+                  ms[2] / floorMs, ms[2] / dualMs);
+      for (std::size_t k = 0; k < maps.size(); ++k) {
+        const char* name = mapKindName(maps[k]);
+        const double mapMs = ms[3 + 2 * k], afmMs = ms[4 + 2 * k];
+        const double afmError = relativeRmse(renderer.render(gpu, afm[k], {&built[k]}, ignored), reference);
         std::printf("| %s | afm %s map build | %.1f | %.2f | %.2f | |\n", preset, name, mapMs, mapMs / floorMs,
                     mapMs / dualMs);
         std::printf("| %s | afm %s render, map built | %.1f | %.2f | %.2f | %.4f |\n", preset, name, afmMs,
                     afmMs / floorMs, afmMs / dualMs, afmError);
       }
-      scene.quality.map = MapKind::Levels;
-      std::printf("| %s | dual render | %.1f | %.2f | 1.00 | %.4f |\n", preset, dualMs, dualMs / floorMs, dualError);
+      std::printf("| %s | dual render | %.1f | %.2f | 1.00 | %.4f |\n", preset, dualMs, dualMs / floorMs,
+                  relativeRmse(renderer.renderScene(gpu, dual, ignored), reference));
       std::fflush(stdout);
     }
 

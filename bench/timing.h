@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,33 @@ double timePass(int runs, const std::string& pass, Render&& render) {
       if (name == pass && i > 0) samples.push_back(ms);
   }
   return median(samples);
+}
+
+// The milliseconds `pass` took in one call of render(times) (0 when it did not run).
+template <typename Render>
+double passMs(const std::string& pass, Render&& render) {
+  PassTimes times;
+  render(times);
+  double sum = 0;
+  for (const auto& [name, ms] : times.ms)
+    if (name == pass) sum += ms;
+  return sum;
+}
+
+// Median milliseconds of several timed calls (each returns its pass's milliseconds), taken in
+// turns: one call of each a round, `runs` rounds after a warm-up round. A VM whose speed
+// drifts then slows them all alike, so the ratios between them hold where back-to-back
+// medians of one pass at a time would not.
+inline std::vector<double> timeInTurns(int runs, const std::vector<std::function<double()>>& calls) {
+  std::vector<std::vector<double>> samples(calls.size());
+  for (int round = 0; round <= runs; ++round)
+    for (std::size_t i = 0; i < calls.size(); ++i) {
+      const double ms = calls[i]();
+      if (round > 0) samples[i].push_back(ms);
+    }
+  std::vector<double> medians;
+  for (const std::vector<double>& s : samples) medians.push_back(median(s));
+  return medians;
 }
 
 // The dense smoke scene of docs/PERFORMANCE.md (issue 10), on ImageEngine_cortex_smoke.vdb:
