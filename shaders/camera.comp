@@ -304,15 +304,16 @@ vec3 lightOnStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
   return sunLit[i];
 }
 
-#if defined(METHOD_AFM) && defined(SLICES)
-// A slices lookup costs about two density fetches, so every iteration takes one at its end,
-// across empty blocks and unlit steps too, and each step starts from the depths the one before
-// it ended at (the ray's entry: read before the march).
+#if defined(METHOD_AFM) && defined(SLICES) && !defined(LOCAL_LIGHTS)
+// A sun's slices lookup costs about two density fetches, so every iteration takes one at its
+// end, across empty blocks and unlit steps too, and each step starts from the depths the one
+// before it ended at (the ray's entry: read before the march).
 const bool LOOKUP_EVERY_STEP = true;
 #else
-// A light march, or a levels or DCT lookup, costs far more (measured: haze-bench): empty blocks
-// and unlit steps take none, and the first lit step after them reads the depths at its start,
-// records them, and takes the same step again.
+// A light march, a levels or DCT lookup, or a point light's map coordinates and its
+// integration along the step cost more than the restarts: empty blocks and unlit steps take
+// none, and the first lit step after them reads the depths at its start, records them, and
+// takes the same step again (haze-bench measures the map kinds).
 const bool LOOKUP_EVERY_STEP = false;
 #endif
 
