@@ -29,20 +29,6 @@ inline std::vector<std::string> splitList(const std::string& text) {
   return items;
 }
 
-// Median milliseconds of `pass` over `runs` calls of render(times), after one warm-up call
-// (llvmpipe compiles a program at its first dispatch). 0 when the pass never ran.
-template <typename Render>
-double timePass(int runs, const std::string& pass, Render&& render) {
-  std::vector<double> samples;
-  for (int i = 0; i <= runs; ++i) {
-    PassTimes times;
-    render(times);
-    for (const auto& [name, ms] : times.ms)
-      if (name == pass && i > 0) samples.push_back(ms);
-  }
-  return median(samples);
-}
-
 // The milliseconds `pass` took in one call of render(times) (0 when it did not run).
 template <typename Render>
 double passMs(const std::string& pass, Render&& render) {
@@ -68,6 +54,13 @@ inline std::vector<double> timeInTurns(int runs, const std::vector<std::function
   std::vector<double> medians;
   for (const std::vector<double>& s : samples) medians.push_back(median(s));
   return medians;
+}
+
+// Median milliseconds of `pass` over `runs` calls of render(times), after one warm-up call
+// (llvmpipe compiles a program at its first dispatch). 0 when the pass never ran.
+template <typename Render>
+double timePass(int runs, const std::string& pass, Render&& render) {
+  return timeInTurns(runs, {[&] { return passMs(pass, render); }})[0];
 }
 
 // The dense smoke scene of docs/PERFORMANCE.md (issue 10), on ImageEngine_cortex_smoke.vdb:
