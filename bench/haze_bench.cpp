@@ -121,8 +121,9 @@ int main(int argc, char** argv) {
       const std::vector<double> ms = bench::timeInTurns(runs, calls);
       const double floorMs = ms[0], dualMs = ms[1];
       const Quality& q = scene.quality;
-      std::printf("| %s (map %d, %d values, %d light / %d view steps) | unlit march | %.1f | 1.00 | %.2f | |\n",
-                  preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, floorMs, floorMs / dualMs);
+      std::printf("| %s (map %d, %d values, %d light / %d view steps, %d a lookup) | unlit march | %.1f | 1.00 | %.2f | |\n",
+                  preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, q.samplesPerLookup, floorMs,
+                  floorMs / dualMs);
       std::printf("| %s | afm without map lookups (light arithmetic only) | %.1f | %.2f | %.2f | |\n", preset, ms[2],
                   ms[2] / floorMs, ms[2] / dualMs);
       for (std::size_t k = 0; k < maps.size(); ++k) {
@@ -197,15 +198,23 @@ int main(int argc, char** argv) {
     std::printf("| no solids (a floor plane added) | shadow map + camera | %.1f | %.1f | %.2fx |\n", onMs,
                 shadowMs + floorMs, (shadowMs + floorMs) / onMs);
 
-    // View steps that adapt to the extinction (RenderTuning::viewStepOpticalDepth) against
-    // more uniform ones, at preview's map and light steps.
-    std::printf("\n| view steps | afm camera ms | afm error | dual camera ms | dual error | samples a ray (afm) |\n"
+    // The view march at preview's map and light steps: view steps against samples per light
+    // lookup (afm; dual marches toward the light at every sample), and steps that adapt to
+    // the extinction (RenderTuning::viewStepOpticalDepth).
+    struct ViewMarch {
+      int steps, samplesPerLookup;
+      double opticalDepth;
+    };
+    const std::vector<ViewMarch> marches = {{192, 1, 0}, {288, 2, 0}, {384, 2, 0}, {384, 1, 0}, {576, 3, 0},
+                                            {768, 2, 0}, {384, 2, 1.0}, {384, 2, 0.5}};
+    std::printf("\n| view steps, samples per lookup | afm camera ms | afm error | dual camera ms | dual error | samples a ray (afm) |\n"
                 "|---|---:|---:|---:|---:|---:|\n");
-    for (auto [steps, depth] : {std::pair{192, 0.0}, {384, 0.0}, {768, 0.0}, {192, 2.0}, {192, 1.0}, {192, 0.5}}) {
+    for (const auto& [steps, samplesPerLookup, depth] : marches) {
       Renderer adaptive;
       adaptive.tuning.viewStepOpticalDepth = depth;
       Scene s = scene;
       s.quality.viewSteps = steps;
+      s.quality.samplesPerLookup = samplesPerLookup;
       s.method = Method::Afm;
       double afmMs = cameraMs(adaptive, s, map);
       PassTimes afmTimes;
@@ -213,7 +222,8 @@ int main(int argc, char** argv) {
       s.method = Method::Dual;
       double dualMs = timePass(runs, "camera", [&](PassTimes& t) { adaptive.renderScene(gpu, s, t); });
       double dualError = relativeRmse(adaptive.renderScene(gpu, s, ignored), reference);
-      std::string name = std::to_string(steps) + (depth > 0 ? ", optical depth <= " + std::to_string(depth).substr(0, 3) : "");
+      std::string name = std::to_string(steps) + ", " + std::to_string(samplesPerLookup) +
+                         (depth > 0 ? ", optical depth <= " + std::to_string(depth).substr(0, 3) : "");
       std::printf("| %s | %.1f | %.4f | %.1f | %.4f | %.1f |\n", name.c_str(), afmMs, afmError, dualMs, dualError,
                   double(afmTimes.march.samples) / double(afmTimes.march.rays));
       std::fflush(stdout);

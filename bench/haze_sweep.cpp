@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
     EglContext context;
     Renderer renderer;
     std::ofstream csv(csvPath);
-    csv << "volume,light,method,map,parameter,value,map_size,coefficients,light_steps,view_steps,"
+    csv << "volume,light,method,map,parameter,value,map_size,coefficients,light_steps,view_steps,samples_per_lookup,"
            "map_ms,camera_ms,total_ms,relative_rmse,max_abs,psnr_8bit_db,reference_self_rmse\n";
     std::fprintf(stderr, "haze-sweep: %s, %dx%d, median of %d runs\n", context.info().renderer.c_str(), width, height,
                  runs);
@@ -147,10 +147,10 @@ int main(int argc, char** argv) {
           Image image = renderer.render(gpu, scene, maps, ignored);
           const Quality& q = c.quality;
           char row[512];
-          std::snprintf(row, sizeof row, "%s,%s,%s,%s,%s,%d,%d,%d,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.3f,%.6f\n", v.name,
+          std::snprintf(row, sizeof row, "%s,%s,%s,%s,%s,%d,%d,%d,%d,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.3f,%.6f\n", v.name,
                         lightName, methodName(c.method), c.method == Method::Afm ? mapKindName(q.map) : "-",
-                        c.parameter.c_str(), c.value, q.mapSize, q.coefficients,
-                        q.lightSteps, q.viewSteps, mapMs, cameraMs, mapMs + cameraMs, relativeRmse(image, reference),
+                        c.parameter.c_str(), c.value, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps,
+                        c.method == Method::Afm ? q.samplesPerLookup : 1, mapMs, cameraMs, mapMs + cameraMs, relativeRmse(image, reference),
                         maxAbsDifference(image, reference), psnrOrCap(psnr8bit(image, reference, 0)), selfError);
           csv << row << std::flush;
           std::fputs(row, stderr);

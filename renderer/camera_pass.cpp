@@ -173,7 +173,8 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const MapKind kind = scene.quality.map;
   const long lookupLoops = kind == MapKind::Dct ? 6 : kind == MapKind::Slices ? kKnotLayers : 2 + 5 * layers;
   // A dual light march from a dense block first doubles its step up to 24 times (camera.comp).
-  const long perStep = afm ? 1 + lightLoops * (lookupLoops + 4 + solidLoops)
+  const long k = afm ? scene.quality.samplesPerLookup : 1;
+  const long perStep = afm ? 1 + 2 * k + lightLoops * (lookupLoops + 4 + solidLoops + k)
                            : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + 24 + solidLoops + 2);
   // The angular parts of the steps near a point light add at most 3 (pi / kMinAngularPart + 1)
   // loops a ray in all: the step angles of a ray sum to at most pi.

@@ -94,7 +94,8 @@ unsigned Renderer::lightProgram(const GpuVolume& volume, MapKind kind, int coeff
 // light count is fixed too, so the loops over lights unroll.
 unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) const {
   std::string defines = layoutDefines(volume) + (scene.method == Method::Afm
-                                                     ? "#define METHOD_AFM 1\n" + mapDefines(scene.quality.map, scene.quality.coefficients)
+                                                     ? "#define METHOD_AFM 1\n" + mapDefines(scene.quality.map, scene.quality.coefficients) +
+                                                           "#define SAMPLES_PER_LOOKUP " + std::to_string(scene.quality.samplesPerLookup) + "\n"
                                                      : std::string("#define METHOD_DUAL 1\n"));
   defines += "#define LIGHT_COUNT " + std::to_string(scene.lights.size()) + "\n";
   if (scene.emission && volume.emits) defines += "#define EMISSION 1\n";

@@ -202,17 +202,18 @@ Solid readSolid(const json& value, const std::string& path) {
   return solid;
 }
 
-// A map size for a scene that gives none: its texels no coarser than a view step (a sun's map
-// spans the box's projection, at most its diagonal, in mapSize texels; the view step is the
-// diagonal over viewSteps), so that more view steps converge to the model, the map's blend of
-// neighbouring texels included. Never below the preset's size, and within a quarter of
+// A map size for a scene that gives none: its texels no coarser than the view ray's spacing of
+// lookups (a sun's map spans the box's projection, at most its diagonal, in mapSize texels; a
+// lookup comes every samplesPerLookup view steps of the diagonal over viewSteps), so that more
+// view steps converge to the model, the map's blend of neighbouring texels included. Never below the preset's size, and within a quarter of
 // Limits::kMaxMapBytes for the scene's lights, counting each point or spot light as a cube.
 int mapSizeForSteps(const Quality& q, const std::vector<Light>& lights) {
   std::uint64_t faces = 0;
   for (const Light& light : lights) faces += light.type == LightType::Directional ? 1 : 6;
   const double texelBytes = double(std::max<std::uint64_t>(faces, 1)) * double(mapTexelBytes(q.map, q.coefficients) + 4);
   const int fits = int(std::sqrt(double(Limits::kMaxMapBytes / 4) / texelBytes));
-  return std::max(q.mapSize, std::min({q.viewSteps, fits, Limits::kMaxMapSize}));
+  const int lookups = (q.viewSteps + q.samplesPerLookup - 1) / q.samplesPerLookup;
+  return std::max(q.mapSize, std::min({lookups, fits, Limits::kMaxMapSize}));
 }
 
 Quality readQuality(const json& value, const std::vector<Light>& lights) {
@@ -224,6 +225,7 @@ Quality readQuality(const json& value, const std::vector<Light>& lights) {
   if (q.coefficients % 4 != 0) bad("quality.coefficients", "must be a multiple of 4");
   q.lightSteps = r.integer("light_steps", q.lightSteps, 1, Limits::kMaxSteps);
   q.viewSteps = r.integer("view_steps", q.viewSteps, 1, Limits::kMaxSteps);
+  q.samplesPerLookup = r.integer("samples_per_lookup", q.samplesPerLookup, 1, Limits::kMaxSamplesPerLookup);
   std::vector<std::string> mapNames;
   for (MapKind kind : kMapKinds) mapNames.push_back(mapKindName(kind));
   q.map = *mapKindFromName(r.choice("map", mapKindName(q.map), mapNames));
@@ -271,9 +273,9 @@ Output readOutput(const json& value) {
 // Chosen from the error-versus-time study (docs/ERROR_VS_TIME.md): the view steps dominate
 // the error, maps beyond 256 texels and light steps beyond 128 barely matter at preview.
 Quality qualityPreset(const std::string& name, const std::string& field) {
-  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2};
-  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4};
-  if (name == "final") return {"final", 512, 60, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8};
+  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2, 1};
+  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4, 1};
+  if (name == "final") return {"final", 512, 60, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
 

@@ -18,6 +18,7 @@ struct Limits {
   static constexpr int kMinMapSize = 16, kMaxMapSize = 2048;
   static constexpr int kMinCoefficients = 4, kMaxCoefficients = 64;
   static constexpr int kMaxSteps = 4096;
+  static constexpr int kMaxSamplesPerLookup = 8;
   static constexpr int kMaxLights = 8;
   static constexpr int kMaxSolids = 32;
   // GPU memory of all light maps (and shadow maps) of one render: a scene beyond it is refused,
@@ -85,6 +86,10 @@ struct Quality {
   // voxels still fit `pixelVoxels` times across a pixel's footprint where the view meets the box.
   int lod = kAutoLevel;
   double pixelVoxels = 1;
+  // afm: view samples per light lookup. Each light is read once every samplesPerLookup view
+  // steps, its optical depth linear between reads (shaders/camera.comp, SUBSTEPS); dual
+  // marches toward the light at every view sample.
+  int samplesPerLookup = 1;
 };
 
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.

@@ -317,6 +317,15 @@ const bool LOOKUP_EVERY_STEP = true;
 const bool LOOKUP_EVERY_STEP = false;
 #endif
 
+#ifdef METHOD_AFM
+// An iteration's step holds SAMPLES_PER_LOOKUP sub-steps (Quality::samplesPerLookup), each
+// sampled at its midpoint, and reads each light once, at its end: the light's optical depth
+// runs linear between reads, the quadrature's own assumption over a longer step.
+const int SUBSTEPS = SAMPLES_PER_LOOKUP;
+#else
+const int SUBSTEPS = 1;  // dual: a light march at every view sample (SPEC §1)
+#endif
+
 // e^-tau_a phi(u) from T_a = e^-tau_a and e^-u = viewStepT T_b / T_a, stable near u = 0.
 float attenuatedPhi(float u, float lightTStart, float lightTEnd, float viewStepT) {
   return abs(u) < 1e-3 ? lightTStart * (1.0 - 0.5 * u + u * u / 6.0) : (lightTStart - viewStepT * lightTEnd) / u;
@@ -392,45 +401,49 @@ void main() {
   const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
   const float opaque = earlyStop == 1 ? 1e-4 : 0.0;
   uint sampleCount = 0u, skipCount = 0u;
-  float stepCap = viewStepWorld;  // below the view step after an optically thick step
+  float stepCap = viewStepWorld;  // the sub-step, below the view step after an optically thick one
   for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > opaque; ++iteration) {
-    float dt = min(stepCap, sEnd - s);
-    vec3 mid = ov + (s + 0.5 * dt) * dv;
-    uint blockMax = blockEntry(blockOf(mid)).x;
+    // The iteration's step [s, s + dt]: SUBSTEPS sub-steps of h, each sampled at its midpoint.
+    float dt = min(float(SUBSTEPS) * stepCap, sEnd - s), h = dt / float(SUBSTEPS);
+    vec3 first = ov + (s + 0.5 * h) * dv;
+    uint blockMax = blockEntry(blockOf(first)).x;
 #ifdef STEP_OPTICAL_DEPTH
     // RenderTuning::viewStepOpticalDepth: shorter steps where the block is dense.
-    float sigmaMax = densityScale * uintBitsToFloat(blockMax);
-    if (sigmaMax * dt > STEP_OPTICAL_DEPTH) {
-      dt = max(STEP_OPTICAL_DEPTH / sigmaMax, minStepWorld);
-      mid = ov + (s + 0.5 * dt) * dv;
+    float blockSigma = densityScale * uintBitsToFloat(blockMax);
+    if (blockSigma * h > STEP_OPTICAL_DEPTH) {
+      h = max(STEP_OPTICAL_DEPTH / blockSigma, minStepWorld);
+      dt = float(SUBSTEPS) * h;
+      first = ov + (s + 0.5 * h) * dv;
     }
 #endif
-    // A step whose midpoint lies in an empty block would sample nothing: jump to the block's
-    // exit instead. The exit lies beyond the midpoint, so every iteration advances >= dt / 2.
+    // A step whose first sample lies in an empty block would sample nothing there: jump to the
+    // block's exit instead. The exit lies beyond that sample, so every iteration advances >= h / 2.
     bool skip = skipEmpty == 1 && blockMax == 0u;
-    float sigma = 0.0;
+    float sigma[SUBSTEPS], sigmaMax = 0.0;
+    for (int j = 0; j < SUBSTEPS; ++j) sigma[j] = 0.0;
     bool starting = false;  // dual: this iteration only reads the depths at s
     if (skip) {
-      dt = max(blockExit(ov, dv, mid), s + 0.5 * dt) - s;
+      dt = max(blockExit(ov, dv, first), s + 0.5 * h) - s;
       stepCap = viewStepWorld;
       ++skipCount;
     } else {
-      ++sampleCount;
-      sigma = sigmaAtVoxel(mid);
-      if (sigma * dt > STIFF_RETRY && dt > 1.5 * minStepWorld) {
-        stepCap = max(STIFF_TARGET / sigma, minStepWorld);
+      sampleCount += uint(SUBSTEPS);
+      for (int j = 0; j < SUBSTEPS; ++j) {
+        sigma[j] = sigmaAtVoxel(ov + (s + (float(j) + 0.5) * h) * dv);
+        sigmaMax = max(sigmaMax, sigma[j]);
+      }
+      if (sigmaMax * h > STIFF_RETRY && h > 1.5 * minStepWorld) {
+        stepCap = max(STIFF_TARGET / sigmaMax, minStepWorld);
         continue;
       }
-      starting = !LOOKUP_EVERY_STEP && LIGHT_COUNT > 0 && sigma > 0.0 && !haveStart;
-      if (!starting) {
-        stepCap = min(viewStepWorld, 2.0 * stepCap);
-#ifdef EMISSION
-        // Emission over the step, exact for constant sigma and j: Tv j (1 - e^-sigma dt) / sigma.
-        radiance += viewT * emissionAt(mid) * (sigma > 0.0 ? oneMinusExp(sigma * dt) / sigma : dt);
-#endif
-      }
+      starting = !LOOKUP_EVERY_STEP && LIGHT_COUNT > 0 && sigmaMax > 0.0 && !haveStart;
+      if (!starting) stepCap = min(viewStepWorld, 2.0 * stepCap);
     }
-    if (!LOOKUP_EVERY_STEP && sigma <= 0.0) {
+    if (!LOOKUP_EVERY_STEP && sigmaMax <= 0.0) {
+#ifdef EMISSION
+      if (!skip)
+        for (int j = 0; j < SUBSTEPS; ++j) radiance += viewT * emissionAt(ov + (s + (float(j) + 0.5) * h) * dv) * h;
+#endif
       s += dt;
       haveStart = false;
       continue;
@@ -438,31 +451,44 @@ void main() {
     // Each light's optical depth is read once an iteration, at the step's end (see
     // LOOKUP_EVERY_STEP), so the march holds one lookup per light, not a second one in a
     // branch, which llvmpipe would run (masked) on every step.
-    float viewStepT = exp(-sigma * dt);
-    vec3 inScatter = vec3(0.0);
+    float tauShare[MAX_LIGHTS], lightTEnd[MAX_LIGHTS], lightTRatio[MAX_LIGHTS], visible[MAX_LIGHTS];
     for (int i = 0; i < LIGHT_COUNT; ++i) {
-      float tauEnd = opticalDepthOnRay(i, entry, dir, starting ? s : s + dt), lightTEnd = exp(-tauEnd);
-      if (starting) {
-        tauStart[i] = tauEnd;
-        lightTStart[i] = lightTEnd;
-        continue;
-      }
-      float stepWeight = sigma * dt * attenuatedPhi(sigma * dt + (tauEnd - tauStart[i]), lightTStart[i], lightTEnd, viewStepT);
+      float tauEnd = opticalDepthOnRay(i, entry, dir, starting ? s : s + dt);
+      lightTEnd[i] = exp(-tauEnd);
+      tauShare[i] = (tauEnd - tauStart[i]) / float(SUBSTEPS);  // each sub-step's
+      lightTRatio[i] = SUBSTEPS == 1 ? 1.0 : exp(-tauShare[i]);
       tauStart[i] = tauEnd;
-      lightTStart[i] = lightTEnd;
-      vec3 lit = lightOnStep(i, entry, dir, s, s + dt);
+      visible[i] = 1.0;
 #ifdef SOLIDS
       vec3 x = entry + (s + 0.5 * dt) * dir, toLight;
       float distance;
       lightArrival(i, x, toLight, distance);
-      lit *= lightVisibility(i, x, vec3(0.0), toLight, distance);
+      visible[i] = lightVisibility(i, x, vec3(0.0), toLight, distance);
 #endif
-      inScatter += lit * stepWeight;
     }
     haveStart = true;
-    if (starting) continue;
-    radiance += viewT * albedo * inScatter;
-    viewT *= viewStepT;
+    if (starting) {
+      for (int i = 0; i < LIGHT_COUNT; ++i) lightTStart[i] = lightTEnd[i];
+      continue;
+    }
+    for (int j = 0; j < SUBSTEPS; ++j) {
+      float viewStepT = exp(-sigma[j] * h);
+      vec3 inScatter = vec3(0.0);
+      for (int i = 0; i < LIGHT_COUNT; ++i) {
+        float tb = j == SUBSTEPS - 1 ? lightTEnd[i] : lightTStart[i] * lightTRatio[i];
+        vec3 lit = visible[i] * lightOnStep(i, entry, dir, s + float(j) * h, s + float(j + 1) * h);
+        inScatter += lit * (sigma[j] * h * attenuatedPhi(sigma[j] * h + tauShare[i], lightTStart[i], tb, viewStepT));
+        lightTStart[i] = tb;
+      }
+      radiance += viewT * albedo * inScatter;
+#ifdef EMISSION
+      // Emission over the sub-step, exact for constant sigma and j: Tv j (1 - e^-sigma h) / sigma.
+      if (!skip)
+        radiance += viewT * emissionAt(ov + (s + (float(j) + 0.5) * h) * dv) *
+                    (sigma[j] > 0.0 ? oneMinusExp(sigma[j] * h) / sigma[j] : h);
+#endif
+      viewT *= viewStepT;
+    }
     s += dt;
   }
 

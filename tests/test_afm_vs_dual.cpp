@@ -91,5 +91,32 @@ TEST(FineMarches, DualAndAfmAgreeAtHighStepCounts) {
   EXPECT_LT(error, 0.02);
 }
 
+// Several view samples per light lookup (Quality::samplesPerLookup) take the light's optical
+// depth linear between lookups: an approximation that must converge to one lookup a sample
+// as the view steps grow, since the lookups grow with them.
+TEST(SamplesPerLookup, ConvergeToOneLookupASampleAsStepsGrow) {
+  Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene;
+  scene.quality = qualityPreset("preview");
+  scene.output.width = 80;
+  scene.output.height = 45;
+  std::vector<double> errors;
+  for (int steps : {96, 768}) {
+    scene.quality.viewSteps = steps;
+    PassTimes times;
+    scene.quality.samplesPerLookup = 1;
+    Image every = renderer().renderScene(gpu, scene, times);
+    scene.quality.samplesPerLookup = 4;
+    Image fourth = renderer().renderScene(gpu, scene, times);
+    EXPECT_EQ(invalidPixels(fourth), 0);
+    errors.push_back(relativeRmse(fourth, every));
+    std::cout << steps << " view steps, a lookup every 4 samples against every sample: relative RMSE "
+              << errors.back() << "\n";
+  }
+  EXPECT_GT(errors[0], 0.0);
+  EXPECT_LT(errors[1], 0.25 * errors[0]);
+}
+
 }  // namespace
 }  // namespace haze::test

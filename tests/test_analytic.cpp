@@ -91,6 +91,11 @@ double slabError(const SlabCase& c, Method method, const Quality& quality);
 TEST_P(SlabScattering, MatchesClosedFormWithinOnePercent) {
   for (Method method : {Method::Afm, Method::Dual})
     EXPECT_LT(slabError(GetParam(), method, {"final", 128, 32, 256, 512}), 0.01) << methodName(method);
+  // A lookup every fourth view sample: the light's optical depth is linear along a view ray
+  // through the slab's interior, so taking it linear between lookups costs only across the
+  // half-voxel ramps at its faces.
+  Quality fourth{"final", 128, 32, 256, 512, MapKind::Slices, Quality::kAutoLevel, 1, 4};
+  EXPECT_LT(slabError(GetParam(), Method::Afm, fourth), 0.01) << "4 samples per lookup";
 }
 
 // At the largest step counts the march must still converge: llvmpipe ends a shader's loops

@@ -49,15 +49,18 @@ TEST(Scene, TheSpecExampleParses) {
 }
 
 TEST(Scene, QualityObjectOverridesItsPreset) {
-  Scene s = parseSceneText(R"({"volume": "a", "quality": {"preset": "draft", "coefficients": 12, "view_steps": 99}})");
+  Scene s = parseSceneText(
+      R"({"volume": "a", "quality": {"preset": "draft", "coefficients": 12, "view_steps": 99, "samples_per_lookup": 3}})");
   EXPECT_EQ(s.quality.coefficients, 12);
   EXPECT_EQ(s.quality.viewSteps, 99);
+  EXPECT_EQ(s.quality.samplesPerLookup, 3);
   EXPECT_EQ(s.quality.mapSize, qualityPreset("draft").mapSize);
 }
 
-// A scene that gives no map_size gets a map whose texels are no coarser than a view step, so
-// more view steps converge, map included; within a quarter of the map memory limit, and never
-// smaller than its preset's. A given map_size stays as given.
+// A scene that gives no map_size gets a map whose texels are no coarser than its spacing of
+// light lookups (every samples_per_lookup view steps), so more view steps converge, map
+// included; within a quarter of the map memory limit, and never smaller than its preset's. A
+// given map_size stays as given.
 TEST(Scene, MapSizeFollowsTheViewStepsUnlessGiven) {
   auto mapSize = [](const std::string& quality, const std::string& lights = "") {
     return parseSceneText(R"({"volume": "a", )" + lights + R"("quality": )" + quality + "}").quality.mapSize;
@@ -65,7 +68,9 @@ TEST(Scene, MapSizeFollowsTheViewStepsUnlessGiven) {
   for (const char* preset : {"draft", "preview", "final"})
     EXPECT_EQ(mapSize(std::string(R"({"preset": ")") + preset + R"("})"), qualityPreset(preset).mapSize) << preset;
   EXPECT_EQ(mapSize(R"({"view_steps": 100})"), qualityPreset("preview").mapSize);
-  EXPECT_EQ(mapSize(R"({"view_steps": 1000})"), 1000);
+  EXPECT_EQ(mapSize(R"({"view_steps": 1000, "samples_per_lookup": 1})"), 1000);
+  EXPECT_EQ(mapSize(R"({"view_steps": 2000, "samples_per_lookup": 2})"), 1000);  // one texel a lookup
+  EXPECT_EQ(mapSize(R"({"view_steps": 1999, "samples_per_lookup": 2})"), 1000);
   EXPECT_EQ(mapSize(R"({"view_steps": 4096})"), Limits::kMaxMapSize);
   EXPECT_EQ(mapSize(R"({"view_steps": 1000, "map_size": 64})"), 64);
   // Eight point lights, each counted as a cube map: 48 faces of 148 bytes a texel at preview
@@ -87,11 +92,13 @@ TEST(Scene, MissingQualityIsThePreviewPresetsValues) {
     EXPECT_EQ(q.coefficients, preview.coefficients);
     EXPECT_EQ(q.lightSteps, preview.lightSteps);
     EXPECT_EQ(q.viewSteps, preview.viewSteps);
+    EXPECT_EQ(q.samplesPerLookup, preview.samplesPerLookup);
     EXPECT_EQ(q.map, MapKind::Slices);
   }
   EXPECT_EQ(qualityPreset("preview").mapSize, 512);
   EXPECT_EQ(qualityPreset("preview").coefficients, 56);
   EXPECT_EQ(qualityPreset("preview").viewSteps, 192);
+  EXPECT_EQ(qualityPreset("preview").samplesPerLookup, 1);
 }
 
 TEST(Scene, QualityMapChoosesTheRepresentation) {
@@ -163,6 +170,8 @@ TEST(Scene, RefusalsNameTheField) {
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"coefficients": 10}})"), "quality.coefficients");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"map": "wavelets"}})"), "quality.map");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"view_steps": 100000}})"), "quality.view_steps");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"samples_per_lookup": 0}})"), "quality.samples_per_lookup");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"samples_per_lookup": 9}})"), "quality.samples_per_lookup");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"map_size": 8}})"), "quality.map_size");
   EXPECT_EQ(refusedField(R"({"volume": "a", "method": "pathtrace"})"), "method");
   EXPECT_EQ(refusedField(R"({"volume": "a", "output": {"width": 0}})"), "output.width");

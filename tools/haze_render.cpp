@@ -98,7 +98,8 @@ int main(int argc, char** argv) {
           {"passes", passes},
           {"total_ms", std::round(times.total() * 1000) / 1000},
           {"quality", {{"preset", q.preset}, {"map_size", q.mapSize}, {"coefficients", q.coefficients},
-                       {"map", haze::mapKindName(q.map)}, {"light_steps", q.lightSteps}, {"view_steps", q.viewSteps}}},
+                       {"map", haze::mapKindName(q.map)}, {"light_steps", q.lightSteps}, {"view_steps", q.viewSteps},
+                       {"samples_per_lookup", q.samplesPerLookup}}},
           {"emission", scene.emission ? nlohmann::ordered_json{{"grid", scene.emission->grid},
                                                                 {"mode", scene.emission->mode == haze::EmissionMode::Color
                                                                              ? "color" : "blackbody"}}
