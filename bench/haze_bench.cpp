@@ -1,6 +1,7 @@
 // haze-bench: per-pass timings of the renderer on one real volume, in one process, as ratios
-// against the unlit march (the floor: the same view march with no light), then what each
-// leave-out saves at preview quality (the same render with the part switched off). Prints
+// against the unlit march (the floor: the same view march with no light), then the cost of
+// 1 to 8 suns, what each leave-out saves at preview quality (the same render with the part
+// switched off), and the view march's steps against samples per light lookup. Prints
 // Markdown tables; docs/PERFORMANCE.md records its output.
 //   haze-bench [--volume FILE] [--runs N] [--width W --height H] [--reference-steps N]
 //              [--presets draft,preview,final] [--maps levels,slices,dct] [--presets-only]
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <iostream>
 #include <iterator>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -207,26 +209,43 @@ int main(int argc, char** argv) {
     };
     const std::vector<ViewMarch> marches = {{192, 1, 0}, {288, 2, 0}, {384, 2, 0}, {384, 1, 0}, {576, 3, 0},
                                             {768, 2, 0}, {384, 2, 1.0}, {384, 2, 0.5}};
-    std::printf("\n| view steps, samples per lookup | afm camera ms | afm error | dual camera ms | dual error | samples a ray (afm) |\n"
-                "|---|---:|---:|---:|---:|---:|\n");
-    for (const auto& [steps, samplesPerLookup, depth] : marches) {
-      Renderer adaptive;
-      adaptive.tuning.viewStepOpticalDepth = depth;
+    std::printf("\n| view steps, samples per lookup | afm camera ms | x unlit march (same steps) | afm error | dual camera ms | dual error | samples a ray (afm) |\n"
+                "|---|---:|---:|---:|---:|---:|---:|\n");
+    // Timed in turns, afm, dual and the unlit march (same steps) of every row a round, so the
+    // VM's drift slows them alike.
+    std::vector<std::unique_ptr<Renderer>> tuned;
+    std::vector<Scene> afmScenes, dualScenes, unlitScenes;
+    std::vector<std::function<double()>> calls;
+    for (const ViewMarch& m : marches) {
+      tuned.push_back(std::make_unique<Renderer>());
+      tuned.back()->tuning.viewStepOpticalDepth = m.opticalDepth;
       Scene s = scene;
-      s.quality.viewSteps = steps;
-      s.quality.samplesPerLookup = samplesPerLookup;
-      s.method = Method::Afm;
-      double afmMs = cameraMs(adaptive, s, map);
-      PassTimes afmTimes;
-      double afmError = relativeRmse(adaptive.render(gpu, s, {&map}, afmTimes), reference);
+      s.quality.viewSteps = m.steps;
+      s.quality.samplesPerLookup = m.samplesPerLookup;
+      afmScenes.push_back(s);
       s.method = Method::Dual;
-      double dualMs = timePass(runs, "camera", [&](PassTimes& t) { adaptive.renderScene(gpu, s, t); });
-      double dualError = relativeRmse(adaptive.renderScene(gpu, s, ignored), reference);
-      std::string name = std::to_string(steps) + ", " + std::to_string(samplesPerLookup) +
-                         (depth > 0 ? ", optical depth <= " + std::to_string(depth).substr(0, 3) : "");
-      std::printf("| %s | %.1f | %.4f | %.1f | %.4f | %.1f |\n", name.c_str(), afmMs, afmError, dualMs, dualError,
-                  double(afmTimes.march.samples) / double(afmTimes.march.rays));
-      std::fflush(stdout);
+      dualScenes.push_back(s);
+      s.method = Method::Afm;
+      s.lights.clear();
+      unlitScenes.push_back(s);
+    }
+    for (std::size_t i = 0; i < marches.size(); ++i) {
+      const Renderer& r = *tuned[i];
+      calls.push_back([&, i] { return bench::passMs("camera", [&](PassTimes& t) { r.render(gpu, afmScenes[i], {&map}, t); }); });
+      calls.push_back([&, i] { return bench::passMs("camera", [&](PassTimes& t) { r.renderScene(gpu, dualScenes[i], t); }); });
+      calls.push_back([&, i] { return bench::passMs("camera", [&](PassTimes& t) { r.renderScene(gpu, unlitScenes[i], t); }); });
+    }
+    const std::vector<double> ms = bench::timeInTurns(runs, calls);
+    for (std::size_t i = 0; i < marches.size(); ++i) {
+      const ViewMarch& m = marches[i];
+      PassTimes afmTimes;
+      const double afmError = relativeRmse(tuned[i]->render(gpu, afmScenes[i], {&map}, afmTimes), reference);
+      const double dualError = relativeRmse(tuned[i]->renderScene(gpu, dualScenes[i], ignored), reference);
+      std::string name = std::to_string(m.steps) + ", " + std::to_string(m.samplesPerLookup) +
+                         (m.opticalDepth > 0 ? ", optical depth <= " + std::to_string(m.opticalDepth).substr(0, 3) : "");
+      const double afmMs = ms[3 * i], dualMs = ms[3 * i + 1], unlitMs = ms[3 * i + 2];
+      std::printf("| %s | %.1f | %.2f | %.4f | %.1f | %.4f | %.1f |\n", name.c_str(), afmMs, afmMs / unlitMs, afmError,
+                  dualMs, dualError, double(afmTimes.march.samples) / double(afmTimes.march.rays));
     }
     return 0;
   } catch (const std::exception& e) {
