@@ -205,8 +205,9 @@ Solid readSolid(const json& value, const std::string& path) {
 // A map size for a scene that gives none: its texels no coarser than the view ray's spacing of
 // lookups (a sun's map spans the box's projection, at most its diagonal, in mapSize texels; a
 // lookup comes every samplesPerLookup view steps of the diagonal over viewSteps), so that more
-// view steps converge to the model, the map's blend of neighbouring texels included. Never below the preset's size, and within a quarter of
-// Limits::kMaxMapBytes for the scene's lights, counting each point or spot light as a cube.
+// view steps converge to the model, the map's blend of neighbouring texels included. Never
+// below the preset's size, and within a quarter of Limits::kMaxMapBytes for the scene's
+// lights, counting each point or spot light as a cube.
 int mapSizeForSteps(const Quality& q, const std::vector<Light>& lights) {
   std::uint64_t faces = 0;
   for (const Light& light : lights) faces += light.type == LightType::Directional ? 1 : 6;
