@@ -150,8 +150,8 @@ int main(int argc, char** argv) {
           std::snprintf(row, sizeof row, "%s,%s,%s,%s,%s,%d,%d,%d,%d,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.3f,%.6f\n", v.name,
                         lightName, methodName(c.method), c.method == Method::Afm ? mapKindName(q.map) : "-",
                         c.parameter.c_str(), c.value, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps,
-                        c.method == Method::Afm ? q.samplesPerLookup : 1, mapMs, cameraMs, mapMs + cameraMs, relativeRmse(image, reference),
-                        maxAbsDifference(image, reference), psnrOrCap(psnr8bit(image, reference, 0)), selfError);
+                        c.method == Method::Afm ? q.samplesPerLookup : 1, mapMs, cameraMs, mapMs + cameraMs,
+                        relativeRmse(image, reference), maxAbsDifference(image, reference), psnrOrCap(psnr8bit(image, reference, 0)), selfError);
           csv << row << std::flush;
           std::fputs(row, stderr);
         }

@@ -168,13 +168,14 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const long lightLoops = long(scene.lights.size()), solidLoops = long(scene.solids.size());
   // Loops per light lookup, counted as if none unrolled: the levels search runs over every
   // layer and channel; the slices' warp over its knot layers; the DCT's series, 6. Point
-  // lights add the 3-node quadrature.
+  // lights add the 3-node quadrature. An afm iteration also loops twice over its sub-steps
+  // (Quality::samplesPerLookup), the second time over every light.
   const long layers = scene.quality.coefficients / 4;
   const MapKind kind = scene.quality.map;
   const long lookupLoops = kind == MapKind::Dct ? 6 : kind == MapKind::Slices ? kKnotLayers : 2 + 5 * layers;
   // A dual light march from a dense block first doubles its step up to 24 times (camera.comp).
-  const long k = afm ? scene.quality.samplesPerLookup : 1;
-  const long perStep = afm ? 1 + 2 * k + lightLoops * (lookupLoops + 4 + solidLoops + k)
+  const long subSteps = scene.quality.samplesPerLookup;
+  const long perStep = afm ? 1 + 2 * subSteps + lightLoops * (lookupLoops + 4 + solidLoops + subSteps)
                            : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + 24 + solidLoops + 2);
   // The angular parts of the steps near a point light add at most 3 (pi / kMinAngularPart + 1)
   // loops a ray in all: the step angles of a ray sum to at most pi.

@@ -416,6 +416,7 @@ void main() {
       first = ov + (s + 0.5 * h) * dv;
     }
 #endif
+    vec3 subStep = h * dv;  // sub-step j samples at first + j subStep
     // A step whose first sample lies in an empty block would sample nothing there: jump to the
     // block's exit instead. The exit lies beyond that sample, so every iteration advances >= h / 2.
     bool skip = skipEmpty == 1 && blockMax == 0u;
@@ -429,7 +430,7 @@ void main() {
     } else {
       sampleCount += uint(SUBSTEPS);
       for (int j = 0; j < SUBSTEPS; ++j) {
-        sigma[j] = sigmaAtVoxel(ov + (s + (float(j) + 0.5) * h) * dv);
+        sigma[j] = sigmaAtVoxel(first + float(j) * subStep);
         sigmaMax = max(sigmaMax, sigma[j]);
       }
       if (sigmaMax * h > STIFF_RETRY && h > 1.5 * minStepWorld) {
@@ -442,7 +443,7 @@ void main() {
     if (!LOOKUP_EVERY_STEP && sigmaMax <= 0.0) {
 #ifdef EMISSION
       if (!skip)
-        for (int j = 0; j < SUBSTEPS; ++j) radiance += viewT * emissionAt(ov + (s + (float(j) + 0.5) * h) * dv) * h;
+        for (int j = 0; j < SUBSTEPS; ++j) radiance += viewT * emissionAt(first + float(j) * subStep) * h;
 #endif
       s += dt;
       haveStart = false;
@@ -484,8 +485,7 @@ void main() {
 #ifdef EMISSION
       // Emission over the sub-step, exact for constant sigma and j: Tv j (1 - e^-sigma h) / sigma.
       if (!skip)
-        radiance += viewT * emissionAt(ov + (s + (float(j) + 0.5) * h) * dv) *
-                    (sigma[j] > 0.0 ? oneMinusExp(sigma[j] * h) / sigma[j] : h);
+        radiance += viewT * emissionAt(first + float(j) * subStep) * (sigma[j] > 0.0 ? oneMinusExp(sigma[j] * h) / sigma[j] : h);
 #endif
       viewT *= viewStepT;
     }
