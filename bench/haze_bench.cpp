@@ -1,8 +1,9 @@
 // haze-bench: per-pass timings of the renderer on one real volume, in one process, as ratios
-// against the unlit march (the floor: the same view march with no light), then the cost of
-// 1 to 8 suns, what each leave-out saves at preview quality (the same render with the part
-// switched off), and the view march's steps against samples per light lookup. Prints
-// Markdown tables; docs/PERFORMANCE.md records its output.
+// against the unlit march (the floor: the same view march with no light), with where a light
+// lookup's time goes (RenderTuning::mapLookup's stand-ins); then the cost of 1 to 8 suns, what
+// each leave-out saves at preview quality (the same render with the part switched off), and
+// the view march's steps against samples per light lookup. Prints Markdown tables;
+// docs/PERFORMANCE.md records its output.
 //   haze-bench [--volume FILE] [--runs N] [--width W --height H] [--reference-steps N]
 //              [--presets draft,preview,final] [--maps levels,slices,dct] [--presets-only]
 #include <algorithm>
@@ -95,15 +96,24 @@ int main(int argc, char** argv) {
       const char* preset = name.c_str();
       scene.quality = qualityPreset(preset);
       // Every pass of the preset's rows, timed in turns (bench::timeInTurns): the unlit march,
-      // dual, afm (slices) with a stand-in for every map read (the light's arithmetic without
-      // the lookup), then each map's build and its camera pass with the map built.
-      Scene unlit = scene, dual = scene, arithmetic = scene;
+      // dual, afm (slices) with each stand-in for its map reads (where a lookup's time goes),
+      // then each map's build and its camera pass with the map built.
+      Scene unlit = scene, dual = scene, slices = scene;
       unlit.lights.clear();
       dual.method = Method::Dual;
-      arithmetic.method = Method::Afm;
-      arithmetic.quality.map = MapKind::Slices;
-      Renderer standIn;
-      standIn.tuning.mapLookup = false;
+      slices.method = Method::Afm;
+      slices.quality.map = MapKind::Slices;
+      const std::vector<std::pair<MapLookup, const char*>> standIns = {
+          {MapLookup::Arithmetic, "afm, the light's arithmetic alone (no map fetch)"},
+          {MapLookup::NearestFetch, "afm, the arithmetic and one unfiltered fetch of the slices"},
+          {MapLookup::TrilinearFetch, "afm, the arithmetic and one trilinear fetch of the slices"},
+          {MapLookup::KnotFetches, "afm, the arithmetic and the warp knots' two fetches"}};
+      std::vector<std::unique_ptr<Renderer>> standIn;
+      for (const auto& [lookup, label] : standIns) {
+        standIn.push_back(std::make_unique<Renderer>());
+        standIn.back()->tuning.mapLookup = lookup;
+      }
+      const LightMap slicesMap = renderer.buildLightMap(gpu, slices, 0, ignored);
       std::vector<Scene> afm(maps.size(), scene);
       std::vector<LightMap> built;
       for (std::size_t k = 0; k < maps.size(); ++k) {
@@ -111,11 +121,12 @@ int main(int argc, char** argv) {
         afm[k].quality.map = maps[k];
         built.push_back(renderer.buildLightMap(gpu, afm[k], 0, ignored));
       }
-      const LightMap standInMap = standIn.buildLightMap(gpu, arithmetic, 0, ignored);
       std::vector<std::function<double()>> calls = {
           [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, unlit, t); }); },
-          [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, dual, t); }); },
-          [&] { return bench::passMs("camera", [&](PassTimes& t) { standIn.render(gpu, arithmetic, {&standInMap}, t); }); }};
+          [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, dual, t); }); }};
+      for (const auto& r : standIn)
+        calls.push_back([&] { return bench::passMs("camera", [&](PassTimes& t) { r->render(gpu, slices, {&slicesMap}, t); }); });
+      const std::size_t firstMap = calls.size();
       for (std::size_t k = 0; k < maps.size(); ++k) {
         calls.push_back([&, k] { return bench::passMs("light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, afm[k], 0, t); }); });
         calls.push_back([&, k] { return bench::passMs("camera", [&](PassTimes& t) { renderer.render(gpu, afm[k], {&built[k]}, t); }); });
@@ -126,11 +137,12 @@ int main(int argc, char** argv) {
       std::printf("| %s (map %d, %d values, %d light / %d view steps, %d a lookup) | unlit march | %.1f | 1.00 | %.2f | |\n",
                   preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, q.samplesPerLookup, floorMs,
                   floorMs / dualMs);
-      std::printf("| %s | afm without map lookups (light arithmetic only) | %.1f | %.2f | %.2f | |\n", preset, ms[2],
-                  ms[2] / floorMs, ms[2] / dualMs);
+      for (std::size_t k = 0; k < standIns.size(); ++k)
+        std::printf("| %s | %s | %.1f | %.2f | %.2f | |\n", preset, standIns[k].second, ms[2 + k], ms[2 + k] / floorMs,
+                    ms[2 + k] / dualMs);
       for (std::size_t k = 0; k < maps.size(); ++k) {
         const char* name = mapKindName(maps[k]);
-        const double mapMs = ms[3 + 2 * k], afmMs = ms[4 + 2 * k];
+        const double mapMs = ms[firstMap + 2 * k], afmMs = ms[firstMap + 1 + 2 * k];
         const double afmError = relativeRmse(renderer.render(gpu, afm[k], {&built[k]}, ignored), reference);
         std::printf("| %s | afm %s map build | %.1f | %.2f | %.2f | |\n", preset, name, mapMs, mapMs / floorMs,
                     mapMs / dualMs);

@@ -102,7 +102,7 @@ unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) co
   if (std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.type != LightType::Directional; }))
     defines += "#define LOCAL_LIGHTS 1\n";
   if (!scene.solids.empty()) defines += "#define SOLIDS 1\n";
-  if (!tuning.mapLookup) defines += "#define NO_MAP_LOOKUP 1\n";
+  if (tuning.mapLookup != MapLookup::Map) defines += "#define MAP_STAND_IN " + std::to_string(int(tuning.mapLookup)) + "\n";
   if (tuning.viewStepOpticalDepth > 0) defines += "#define STEP_OPTICAL_DEPTH " + glslFloat(tuning.viewStepOpticalDepth) + "\n";
   return program("camera.comp", defines);
 }

@@ -85,15 +85,20 @@ enum class VolumeLayout { Auto, Dense, Sparse };
 // Auto takes the dense layout when the box fits the GPU's 3D textures in this many bytes.
 inline constexpr std::uint64_t kDenseLayoutMaxBytes = 256ull << 20;
 
+// What afm's camera pass does for a light lookup (RenderTuning::mapLookup): read the map, or a
+// benchmark's stand-in: the light's arithmetic alone (optical depth a linear function of the
+// map depth, no fetch), or that plus, from the slices map (the others take the arithmetic
+// alone), one unfiltered fetch of its slices, one trilinear fetch, or its knots' fetches.
+enum class MapLookup { Map, Arithmetic, NearestFetch, TrilinearFetch, KnotFetches };
+
 struct RenderTuning {
   MapVariant map;
   VolumeLayout layout = VolumeLayout::Auto;
   bool skipEmpty = true;  // jump over empty blocks of the max-density grid
   bool earlyStop = true;  // stop a view ray once its transmittance falls below 1e-4
-  // false: afm's camera pass takes a stand-in for every map lookup (optical depth a linear
-  // function of the map depth, no fetch), so a benchmark can tell the light's arithmetic from
-  // the lookup's cost. Images are wrong then.
-  bool mapLookup = true;
+  // Anything but Map: afm's camera pass takes a stand-in for every map lookup, so a benchmark
+  // can tell where a lookup's time goes (MapLookup). Images are wrong then.
+  MapLookup mapLookup = MapLookup::Map;
   // > 0: a view step is at most this optical depth at its block's largest extinction (the
   // steps adapt to the extinction; a benchmark compares them with more uniform steps).
   double viewStepOpticalDepth = 0;

@@ -276,6 +276,29 @@ void startRay(vec3 entry, vec3 dir) {
   }
 }
 
+#if defined(METHOD_AFM) && defined(MAP_STAND_IN)
+// A benchmark's stand-in for a lookup (RenderTuning::mapLookup, MapLookup's values): 1 the
+// light's arithmetic alone; with the slices map also 2 one unfiltered fetch of its slices,
+// 3 one trilinear fetch of them, 4 its knots' fetches.
+float mapStandIn(int i, vec3 uvFace, float depth) {
+  float tau = 0.01 * depth;
+#if defined(SLICES) && MAP_STAND_IN > 1
+  ivec3 size = textureSize(lightMaps, 0);
+  float u = clamp(depth / lights[i].map.w, 0.0, 1.0);
+  vec3 at = vec3(uvFace.xy, (uvFace.z * float(SLICES) + 0.5 + u * float(SLICES - 1)) / float(size.z));
+#if MAP_STAND_IN == 2
+  tau += texelFetch(lightMaps, ivec3(min(at * vec3(size), vec3(size - 1))), 0).r;
+#elif MAP_STAND_IN == 3
+  tau += textureLod(lightMaps, at, 0.0).r;
+#else
+  for (int l = 0; l < KNOT_LAYERS; ++l)
+    tau += dot(textureLod(lightKnots, vec3(uvFace.xy, float(KNOT_LAYERS) * uvFace.z + float(l)), 0.0), vec4(1.0));
+#endif
+#endif
+  return tau;
+}
+#endif
+
 // Optical depth toward light i from entry + s dir on the view ray.
 float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s) {
 #ifdef METHOD_AFM
@@ -285,8 +308,8 @@ float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s) {
 #ifdef LOCAL_LIGHTS
   if (lights[i].params.z != 0.0) inMap = mapCoord(lights[i], entry + s * dir, uvFace, depth, texelWorld);
 #endif
-#ifdef NO_MAP_LOOKUP
-  return inMap ? 0.01 * depth : 0.0;  // RenderTuning::mapLookup: a benchmark's stand-in
+#ifdef MAP_STAND_IN
+  return inMap ? mapStandIn(i, uvFace, depth) : 0.0;
 #else
   return inMap ? mapOpticalDepth(i, uvFace, depth) : 0.0;
 #endif
