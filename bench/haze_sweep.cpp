@@ -1,11 +1,12 @@
 // haze-sweep: the error-versus-time study. For three real volumes (dense smoke, thin cloud,
 // the sharp-edged Bifrost torus) under a sun and a grazing point light, it varies one
 // quality parameter at a time around a base point (the slices map, 256 texels, 48 slices, 128
-// light and view steps) for afm (slices, light steps, view steps, map size; the levels map's
-// and the DCT's values) and dual (light steps, view steps), and writes one CSV row per
-// configuration: median milliseconds of the map build and of the camera pass (GPU work
-// finished before each clock stops), and the error against a converged reference (dual at
-// 1024 light and view steps, whose own difference from 2048 steps is in every row).
+// light and view steps) for afm (slices, light steps, view steps, view steps at 2 samples per
+// lookup, map size; the levels map's and the DCT's values) and dual (light steps, view
+// steps), and writes one CSV row per configuration: median milliseconds of the map build and
+// of the camera pass (GPU work finished before each clock stops), the error against a
+// converged reference (dual at 1024 light and view steps, whose own difference from 2048
+// steps is in every row), and the view step in voxels (box diagonal / view_steps / voxel edge).
 //   haze-sweep OUT.csv [--runs N] [--width W --height H] [--presets]
 // --presets measures the draft, preview and final presets instead of the sweep.
 // scripts/plot-error-vs-time draws docs/error-vs-time.png from the CSV.
@@ -63,6 +64,7 @@ std::vector<Config> configs() {
       if (parameter == "coefficients") q.coefficients = v;
       if (parameter == "light_steps") q.lightSteps = v;
       if (parameter == "view_steps") q.viewSteps = v;
+      if (parameter == "view_steps at 2 samples per lookup") q.viewSteps = v, q.samplesPerLookup = 2;
       if (parameter == "map_size") q.mapSize = v;
       if (parameter == "levels coefficients") q.coefficients = v, q.map = MapKind::Levels;
       if (parameter == "dct coefficients") q.coefficients = v, q.map = MapKind::Dct;
@@ -72,6 +74,7 @@ std::vector<Config> configs() {
   vary(Method::Afm, "coefficients", {16, 24, 40, 56});
   vary(Method::Afm, "light_steps", {32, 64, 128, 256});
   vary(Method::Afm, "view_steps", {32, 64, 128, 256, 512});
+  vary(Method::Afm, "view_steps at 2 samples per lookup", {128, 256, 512});
   vary(Method::Afm, "map_size", {128, 256, 512, 1024});
   vary(Method::Afm, "levels coefficients", {8, 16, 32});  // the previous default, for comparison
   vary(Method::Afm, "dct coefficients", {8, 16, 32});     // the seed's map
@@ -106,7 +109,7 @@ int main(int argc, char** argv) {
     Renderer renderer;
     std::ofstream csv(csvPath);
     csv << "volume,light,method,map,parameter,value,map_size,coefficients,light_steps,view_steps,samples_per_lookup,"
-           "map_ms,camera_ms,total_ms,relative_rmse,max_abs,psnr_8bit_db,reference_self_rmse\n";
+           "view_step_voxels,map_ms,camera_ms,total_ms,relative_rmse,max_abs,psnr_8bit_db,reference_self_rmse\n";
     std::fprintf(stderr, "haze-sweep: %s, %dx%d, median of %d runs\n", context.info().renderer.c_str(), width, height,
                  runs);
     for (const VolumeCase& v : volumes) {
@@ -115,6 +118,7 @@ int main(int argc, char** argv) {
       const auto [lo, hi] = volume.worldBounds();
       const glm::dvec3 centre = 0.5 * (lo + hi);
       const double halfDiagonal = 0.5 * glm::length(hi - lo);
+      const double diagonalVoxels = 2 * halfDiagonal / volume.voxelWorld();  // the view step's unit
       // A sun from above and a point light skimming the box at the height of its centre.
       Light grazing;
       grazing.type = LightType::Point;
@@ -147,10 +151,10 @@ int main(int argc, char** argv) {
           Image image = renderer.render(gpu, scene, maps, ignored);
           const Quality& q = c.quality;
           char row[512];
-          std::snprintf(row, sizeof row, "%s,%s,%s,%s,%s,%d,%d,%d,%d,%d,%d,%.3f,%.3f,%.3f,%.6f,%.6f,%.3f,%.6f\n", v.name,
+          std::snprintf(row, sizeof row, "%s,%s,%s,%s,%s,%d,%d,%d,%d,%d,%d,%.3f,%.3f,%.3f,%.3f,%.6f,%.6f,%.3f,%.6f\n", v.name,
                         lightName, methodName(c.method), c.method == Method::Afm ? mapKindName(q.map) : "-",
                         c.parameter.c_str(), c.value, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps,
-                        c.method == Method::Afm ? q.samplesPerLookup : 1, mapMs, cameraMs, mapMs + cameraMs,
+                        c.method == Method::Afm ? q.samplesPerLookup : 1, diagonalVoxels / q.viewSteps, mapMs, cameraMs, mapMs + cameraMs,
                         relativeRmse(image, reference), maxAbsDifference(image, reference), psnrOrCap(psnr8bit(image, reference, 0)), selfError);
           csv << row << std::flush;
           std::fputs(row, stderr);
