@@ -15,43 +15,6 @@ namespace {
 
 using namespace pass;
 
-// Binds to `unit` one 2D array (or 3D texture, as `target` says) holding the layers of `parts`
-// (same size and format), one part after another: the part itself when there is only one, else
-// a stacked copy, returned so that it lives as long as the pass.
-Texture bindStacked(GLuint unit, const std::vector<const Texture*>& parts, GLenum target = GL_TEXTURE_2D_ARRAY) {
-  if (parts.size() == 1) {
-    glBindTextureUnit(unit, parts[0]->name());
-    return Texture{};
-  }
-  GLint width = 0, height = 0, format = 0, total = 0;
-  std::vector<GLint> depths;
-  for (const Texture* part : parts) {
-    GLint depth = 0;
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_WIDTH, &width);
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_HEIGHT, &height);
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
-    depths.push_back(depth);
-    total += depth;
-  }
-  GLint maxLayers = 0;
-  glGetIntegerv(target == GL_TEXTURE_3D ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
-  if (total > maxLayers) throw tooManyMapLayers(total, maxLayers);  // checkMapsFit refuses it sooner
-  Texture stacked = createTexture(target);
-  glTextureStorage3D(stacked.name(), 1, GLenum(format), width, height, total);
-  for (GLenum parameter :
-       {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) {
-    GLint value = 0;
-    glGetTextureParameteriv(parts[0]->name(), parameter, &value);
-    glTextureParameteri(stacked.name(), parameter, value);
-  }
-  for (std::size_t i = 0, layer = 0; i < parts.size(); layer += std::size_t(depths[i]), ++i)
-    glCopyImageSubData(parts[i]->name(), target, 0, 0, 0, 0, stacked.name(), target, 0, 0, 0, GLint(layer), width,
-                       height, depths[i]);
-  glBindTextureUnit(unit, stacked.name());
-  return stacked;
-}
-
 // The widest part, in radians, of a view step's angle seen from a point or spot light that
 // pointLightStep (camera.comp) integrates with one 3-point Gauss rule: a fifth of a radian,
 // half the width of a Henyey-Greenstein peak (about 1 - |g|), half a spot's edge (outer - inner
@@ -82,7 +45,6 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   if (!scene.camera && !volume.empty) camera = frameCamera(volume.worldMin, volume.worldMax);
 
   std::vector<LightGpu> lightData;
-  int firstFace = 0;
   for (std::size_t i = 0; i < scene.lights.size(); ++i) {
     LightGpu g = lightBasics(scene.lights[i], volume);
     if (afm) {
@@ -91,8 +53,6 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
       fitted.params.x = g.params.x;    // spot cone: applied here, not baked into the map
       fitted.direction.w = g.direction.w;
       g = fitted;
-      g.position.w = float(firstFace);  // where its faces start in the stacked layers
-      firstFace += int(g.params.y);
     }
     lightData.push_back(g);
   }
@@ -106,22 +66,14 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   GLuint program = cameraProgram(volume, scene);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
-  // One array of every light's map layers (and one of shadow layers): a dynamically indexed
-  // array of samplers costs llvmpipe a third of the camera pass, even in programs that never
-  // read a map. With one light its own textures serve.
-  Texture attenuationLayers, knotLayers, shadowLayers;
-  if (afm && !maps.empty()) {
-    std::vector<const Texture*> attenuation, knots, shadow;
-    for (const LightMap* map : maps) {
-      attenuation.push_back(&map->textures->attenuation);
-      knots.push_back(&map->textures->knots);
-      shadow.push_back(&map->textures->shadow);
+  // Each light's own textures, a unit a light (camera.comp indexes them by constants).
+  if (afm)
+    for (std::size_t i = 0; i < maps.size(); ++i) {
+      const MapTextures& t = *maps[i]->textures;
+      glBindTextureUnit(GLuint(kLightMapUnit + i), t.attenuation.name());
+      if (scene.quality.map == MapKind::Slices) glBindTextureUnit(GLuint(kLightKnotsUnit + i), t.knots.name());
+      if (!scene.solids.empty()) glBindTextureUnit(GLuint(kShadowMapUnit + i), t.shadow.name());
     }
-    const bool slices = scene.quality.map == MapKind::Slices;
-    attenuationLayers = bindStacked(kLightMapUnit, attenuation, slices ? GL_TEXTURE_3D : GL_TEXTURE_2D_ARRAY);
-    if (slices) knotLayers = bindStacked(kLightKnotsUnit, knots);
-    if (!scene.solids.empty()) shadowLayers = bindStacked(kShadowMapUnit, shadow);
-  }
   glm::dvec3 right = glm::cross(camera.forward, camera.up);
   set(program, "cameraPosition", glm::vec3(camera.position - volume.originWorld));
   set(program, "cameraForward", glm::vec3(camera.forward));
