@@ -43,11 +43,14 @@ double passMs(const std::string& pass, Render&& render) {
 // Median milliseconds of several timed calls (each returns its pass's milliseconds), taken in
 // turns: one call of each a round, `runs` rounds after a warm-up round. A VM whose speed
 // drifts then slows them all alike, so the ratios between them hold where back-to-back
-// medians of one pass at a time would not.
+// medians of one pass at a time would not. Each round starts one call further on, so no call
+// always follows the same one (a pass measured 1.6x slower right after a heavy one, 2026-12-21).
 inline std::vector<double> timeInTurns(int runs, const std::vector<std::function<double()>>& calls) {
-  std::vector<std::vector<double>> samples(calls.size());
+  const std::size_t n = calls.size();
+  std::vector<std::vector<double>> samples(n);
   for (int round = 0; round <= runs; ++round)
-    for (std::size_t i = 0; i < calls.size(); ++i) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = (k + std::size_t(round)) % n;
       const double ms = calls[i]();
       if (round > 0) samples[i].push_back(ms);
     }
