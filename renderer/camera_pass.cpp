@@ -15,6 +15,61 @@ namespace {
 
 using namespace pass;
 
+// One 2D array (or 3D texture, as `target` says) holding the layers of `parts` (same size and
+// format), one part after another.
+Texture stack(const std::vector<const Texture*>& parts, GLenum target = GL_TEXTURE_2D_ARRAY) {
+  GLint width = 0, height = 0, format = 0, total = 0;
+  std::vector<GLint> depths;
+  for (const Texture* part : parts) {
+    GLint depth = 0;
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_WIDTH, &width);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_HEIGHT, &height);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
+    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
+    depths.push_back(depth);
+    total += depth;
+  }
+  GLint maxLayers = 0;
+  glGetIntegerv(target == GL_TEXTURE_3D ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
+  if (total > maxLayers) throw tooManyMapLayers(total, maxLayers);  // checkMapsFit refuses it sooner
+  Texture stacked = createTexture(target);
+  glTextureStorage3D(stacked.name(), 1, GLenum(format), width, height, total);
+  for (GLenum parameter :
+       {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) {
+    GLint value = 0;
+    glGetTextureParameteriv(parts[0]->name(), parameter, &value);
+    glTextureParameteri(stacked.name(), parameter, value);
+  }
+  for (std::size_t i = 0, layer = 0; i < parts.size(); layer += std::size_t(depths[i]), ++i)
+    glCopyImageSubData(parts[i]->name(), target, 0, 0, 0, 0, stacked.name(), target, 0, 0, 0, GLint(layer), width,
+                       height, depths[i]);
+  return stacked;
+}
+
+// The map textures the camera pass binds: one light's own, or every light's layers stacked in
+// `cache`, copied only when the maps differ from the last render's. (An array of samplers, a
+// light each, would need no copy, but with it llvmpipe shaded blocks of the smoke scene's
+// pixels from the wrong light's map: Lights.SeveralLightsRenderAsTheSumOfEachAlone.)
+const MapTextures& boundMaps(MapStack& cache, const std::vector<const LightMap*>& maps, bool shadows) {
+  if (maps.size() == 1) return *maps[0]->textures;
+  bool same = cache.shadows == shadows && cache.sources.size() == maps.size();
+  for (std::size_t i = 0; same && i < maps.size(); ++i) same = cache.sources[i].lock() == maps[i]->textures;
+  if (same) return cache.stacked;
+  auto parts = [&maps](Texture MapTextures::*member) {
+    std::vector<const Texture*> out;
+    for (const LightMap* map : maps) out.push_back(&(*map->textures.*member));
+    return out;
+  };
+  cache = MapStack{};  // frees the last stack before the new one takes its memory
+  const bool slices = maps[0]->kind == MapKind::Slices;
+  cache.stacked.attenuation = stack(parts(&MapTextures::attenuation), slices ? GL_TEXTURE_3D : GL_TEXTURE_2D_ARRAY);
+  if (slices) cache.stacked.knots = stack(parts(&MapTextures::knots));
+  if (shadows) cache.stacked.shadow = stack(parts(&MapTextures::shadow));
+  for (const LightMap* map : maps) cache.sources.push_back(map->textures);
+  cache.shadows = shadows;
+  return cache.stacked;
+}
+
 // The widest part, in radians, of a view step's angle seen from a point or spot light that
 // pointLightStep (camera.comp) integrates with one 3-point Gauss rule: a fifth of a radian,
 // half the width of a Henyey-Greenstein peak (about 1 - |g|), half a spot's edge (outer - inner
@@ -45,6 +100,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   if (!scene.camera && !volume.empty) camera = frameCamera(volume.worldMin, volume.worldMax);
 
   std::vector<LightGpu> lightData;
+  int firstFace = 0;
   for (std::size_t i = 0; i < scene.lights.size(); ++i) {
     LightGpu g = lightBasics(scene.lights[i], volume);
     if (afm) {
@@ -53,6 +109,8 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
       fitted.params.x = g.params.x;    // spot cone: applied here, not baked into the map
       fitted.direction.w = g.direction.w;
       g = fitted;
+      g.position.w = float(firstFace);  // where its faces start in the stacked layers
+      firstFace += int(g.params.y);
     }
     lightData.push_back(g);
   }
@@ -66,14 +124,15 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   GLuint program = cameraProgram(volume, scene);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
-  // Each light's own textures, a unit a light (camera.comp indexes them by constants).
-  if (afm)
-    for (std::size_t i = 0; i < maps.size(); ++i) {
-      const MapTextures& t = *maps[i]->textures;
-      glBindTextureUnit(GLuint(kLightMapUnit + i), t.attenuation.name());
-      if (scene.quality.map == MapKind::Slices) glBindTextureUnit(GLuint(kLightKnotsUnit + i), t.knots.name());
-      if (!scene.solids.empty()) glBindTextureUnit(GLuint(kShadowMapUnit + i), t.shadow.name());
-    }
+  // One array of every light's map layers (and one of shadow layers): a dynamically indexed
+  // array of samplers costs llvmpipe a third of the camera pass, even in programs that never
+  // read a map. With one light its own textures serve.
+  if (afm && !maps.empty()) {
+    const MapTextures& bound = boundMaps(programs_->mapStack, maps, !scene.solids.empty());
+    glBindTextureUnit(kLightMapUnit, bound.attenuation.name());
+    if (scene.quality.map == MapKind::Slices) glBindTextureUnit(kLightKnotsUnit, bound.knots.name());
+    if (!scene.solids.empty()) glBindTextureUnit(kShadowMapUnit, bound.shadow.name());
+  }
   glm::dvec3 right = glm::cross(camera.forward, camera.up);
   set(program, "cameraPosition", glm::vec3(camera.position - volume.originWorld));
   set(program, "cameraForward", glm::vec3(camera.forward));

@@ -304,16 +304,16 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
 
 void Renderer::checkMapsFit(const GpuVolume& volume, const Scene& scene) const {
   if (scene.method != Method::Afm) return;
-  // Each light's map is a texture of its own, whose layers always fit: a cube map's 6 faces of
-  // the most slices (or values) stay within GL 4.5's smallest 3D texture and array.
-  static_assert(6 * Limits::kMaxCoefficients <= 2048, "a cube map's layers fit every GL 4.5 GPU");
+  const MapKind kind = scene.quality.map;
+  const long perFace = mapLayersPerFace(kind, scene.quality.coefficients);
   const std::uint64_t size = std::uint64_t(scene.quality.mapSize);
-  const std::uint64_t texelBytes =
-      mapTexelBytes(scene.quality.map, scene.quality.coefficients) + (scene.solids.empty() ? 0 : 4);
+  const std::uint64_t texelBytes = mapTexelBytes(kind, scene.quality.coefficients) + (scene.solids.empty() ? 0 : 4);
+  long total = 0;
   std::uint64_t bytes = 0;
   for (const Light& light : scene.lights) {
     LightGpu g = lightBasics(light, volume);
     fitProjection(g, light, volume, scene);
+    total += long(g.params.y) * perFace;
     bytes += std::uint64_t(g.params.y) * size * size * texelBytes;
   }
   if (bytes > Limits::kMaxMapBytes)
@@ -322,6 +322,9 @@ void Renderer::checkMapsFit(const GpuVolume& volume, const Scene& scene) const {
                     std::to_string(Limits::kMaxMapBytes >> 20) +
                     " MiB limit (a point or spot light inside or around the volume has a cube map of 6 faces): "
                     "lower quality.map_size or quality.coefficients, or use fewer such lights");
+  GLint most = 0;
+  glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
+  if (total > most) throw tooManyMapLayers(total, most);
 }
 
 LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, int index, PassTimes& times) const {

@@ -44,6 +44,14 @@ int mapLayersPerFace(MapKind kind, int coefficients) {
   return kind == MapKind::Slices ? coefficients : kind == MapKind::Levels ? coefficients / 4 : 2 + coefficients / 4;
 }
 
+Error tooManyMapLayers(long total, long most) {
+  return Error(ErrorCode::InvalidScene, "lights",
+               "their maps need " + std::to_string(total) + " texture layers in one render and this GPU offers " +
+                   std::to_string(most) +
+                   " (a light inside or around the volume has a cube map of 6 faces, each of "
+                   "quality.coefficients slices): use fewer such lights, fewer coefficients, or quality.map \"levels\"");
+}
+
 // Lights and solids are uniform blocks, not storage buffers: every invocation reads the same
 // light, and llvmpipe reads uniform blocks as scalars instead of per-lane gathers.
 void bindLights(const std::vector<LightGpu>& lights, Buffer& buffer) {

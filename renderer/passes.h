@@ -18,13 +18,12 @@ namespace haze::pass {
 constexpr int kMaxLights = Limits::kMaxLights;
 static_assert(kMaxLights == 8, "camera.comp keeps the march state of 8 lights in two RGBA images");
 constexpr int kBlock = 8;  // empty-space block edge, in voxels
-// Texture units: density, block table, emission, blackbody colours, then a unit a light for
-// each of its own textures: its map, its slices' warp knots, its shadow map (camera.comp).
-constexpr int kEmissionUnit = 2;  // kEmissionUnit + 1: the blackbody colours
-constexpr int kLightMapUnit = 4;
-constexpr int kLightKnotsUnit = kLightMapUnit + kMaxLights;
-constexpr int kShadowMapUnit = kLightKnotsUnit + kMaxLights;
-constexpr int kTextureUnits = kShadowMapUnit + kMaxLights;
+// Texture units: density, block table, light maps, shadow maps, emission, blackbody colours,
+// slices maps' warp knots.
+constexpr int kLightMapUnit = 2, kShadowMapUnit = 3;  // every light's maps, one array each
+constexpr int kEmissionUnit = 4;
+constexpr int kLightKnotsUnit = 6;
+constexpr int kTextureUnits = kLightKnotsUnit + 1;
 
 struct SolidGpu {
   glm::vec4 a, b, albedo;
@@ -50,11 +49,20 @@ struct MapTextures {
   Texture shadow;  // 2D array, R32F, one layer per face; empty without solids
 };
 
+// Several lights' maps with their layers stacked, one light after another, as the camera pass
+// binds them (camera_pass.cpp), and the maps they were copied from.
+struct MapStack {
+  std::vector<std::weak_ptr<const MapTextures>> sources;
+  bool shadows = false;
+  MapTextures stacked;
+};
+
 struct Renderer::Programs {
   std::string defines;
   Texture blackbody;  // 1D, RGBA32F: blackbodyColor over [kBlackbodyMinKelvin, kBlackbodyMaxKelvin]
   Program shadow;
   std::map<std::string, Program> compiled;  // by file and defines (Renderer::program)
+  MapStack mapStack;  // the last render's, kept for the next one under the same lights
 };
 
 }  // namespace haze
@@ -82,6 +90,9 @@ LightGpu lightBasics(const Light& light, const GpuVolume& volume);
 // Layers a map of `kind` stacks per face: the DCT's range, warp and coefficients/4 (RGBA32F),
 // levels' coefficients/4 (RGBA16), or the slices' 3D depth (one R16 slice a value).
 int mapLayersPerFace(MapKind kind, int coefficients);
+
+// The error for maps whose stacked layers (`total`) exceed what the GPU offers (`most`).
+Error tooManyMapLayers(long total, long most);
 
 // Lights and solids are uniform blocks, not storage buffers: every invocation reads the same
 // light, and llvmpipe reads uniform blocks as scalars instead of per-lane gathers.

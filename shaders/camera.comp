@@ -98,41 +98,36 @@ float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
 }
 
 #ifdef METHOD_AFM
-// Each light's own textures, a unit a light. Every loop over lights unrolls (LIGHT_COUNT is
-// compiled in), so each index into these arrays is a constant: no light's textures are copied
-// into a shared one, and no sampler is indexed at run time.
-const int MAP_SLOTS = LIGHT_COUNT > 0 ? LIGHT_COUNT : 1;
+// Every light's map layers, one light after another (LightData.position.w: its first face).
 #ifdef SLICES
-layout(binding = LIGHT_MAP_BINDING) uniform sampler3D lightMaps[MAP_SLOTS];
-layout(binding = LIGHT_KNOTS_BINDING) uniform sampler2DArray lightKnots[MAP_SLOTS];
+layout(binding = LIGHT_MAP_BINDING) uniform sampler3D lightMaps;
+layout(binding = LIGHT_KNOTS_BINDING) uniform sampler2DArray lightKnots;
 #else
-layout(binding = LIGHT_MAP_BINDING) uniform sampler2DArray lightMaps[MAP_SLOTS];
+layout(binding = LIGHT_MAP_BINDING) uniform sampler2DArray lightMaps;
 #endif
-#ifdef SOLIDS
-layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps[MAP_SLOTS];
-#endif
+layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps;
 
 #if defined(SLICES) || defined(CHANNELS)
 // Optical depth toward light i at depth s of its map at (uv, face), from its slices or levels.
 float mapOpticalDepth(int i, vec3 uvFace, float s) {
 #ifdef SLICES
-  return min(slicesLookup(lightMaps[i], lightKnots[i], uvFace, s, lights[i].map.w), TAU_MAX);
+  return min(slicesLookup(lightMaps, lightKnots, uvFace, s, lights[i].map.w), TAU_MAX);
 #else
-  return min(levelsLookup(lightMaps[i], uvFace, s, lights[i].map.w), TAU_MAX);
+  return min(levelsLookup(lightMaps, uvFace, s, lights[i].map.w), TAU_MAX);
 #endif
 }
 #else
 
 // Light transmittance at depth s reconstructed from one map texel: 1 before Kstart, the cosine
 // series on [Kstart, Kcut] (in the warped u), then optical depth continuing straight at the extinction found at Kcut.
-float texelTransmittance(int i, ivec3 texel, float s, bool transmittanceBasis) {
-  vec4 range = texelFetch(lightMaps[i], texel, 0);  // Kstart, Kcut, tau(Kcut), sigma(Kcut)
+float texelTransmittance(ivec3 texel, float s, bool transmittanceBasis) {
+  vec4 range = texelFetch(lightMaps, texel, 0);  // Kstart, Kcut, tau(Kcut), sigma(Kcut)
   if (s <= range.x || !(range.y > range.x)) return 1.0;
   float x01 = (s - range.x) / (range.y - range.x);
   if (x01 >= 1.0) return exp(-min(range.z + range.w * (s - range.y), TAU_MAX));
-  vec3 knots = texelFetch(lightMaps[i], texel + ivec3(0, 0, 1), 0).xyz;
+  vec3 knots = texelFetch(lightMaps, texel + ivec3(0, 0, 1), 0).xyz;
   vec4 c[COEFFICIENTS / 4];
-  for (int j = 0; j < COEFFICIENTS / 4; ++j) c[j] = texelFetch(lightMaps[i], texel + ivec3(0, 0, 2 + j), 0);
+  for (int j = 0; j < COEFFICIENTS / 4; ++j) c[j] = texelFetch(lightMaps, texel + ivec3(0, 0, 2 + j), 0);
   return seriesTransmittance(c, warpToU(knots, x01), transmittanceBasis, range.z);
 }
 
@@ -152,7 +147,7 @@ float mapOpticalDepth(int i, vec3 uvFace, float s) {
     float weight = (offset.x == 1 ? w.x : 1.0 - w.x) * (offset.y == 1 ? w.y : 1.0 - w.y);
     if (weight == 0.0) continue;
     ivec3 texel = ivec3(clamp(base + offset, ivec2(0), ivec2(size - 1)), layer);
-    transmittance += weight * texelTransmittance(i, texel, s, L.map.z == 1.0);
+    transmittance += weight * texelTransmittance(texel, s, L.map.z == 1.0);
   }
   return min(-log(max(transmittance, exp(-TAU_MAX))), TAU_MAX);
 }
@@ -177,8 +172,8 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
   bool inMap = mapCoord(L, x, uvFace, s, texelWorld);
   if (inMap && dot(normal, normal) > 0.0) inMap = mapCoord(L, x + normal * 1.5 * texelWorld, uvFace, s, texelWorld);
   if (!inMap) return castShadowRay(x, normal, toLight, distance);
-  vec2 size = vec2(textureSize(shadowMaps[i], 0).xy);
-  float depth = texelFetch(shadowMaps[i], ivec3(min(uvFace.xy * size, size - 1.0), uvFace.z), 0).r;
+  vec2 size = vec2(textureSize(shadowMaps, 0).xy);
+  float depth = texelFetch(shadowMaps, ivec3(min(uvFace.xy * size, size - 1.0), uvFace.z), 0).r;
   return s <= depth + 2.0 * texelWorld ? 1.0 : 0.0;
 #endif
 }
@@ -288,16 +283,16 @@ void startRay(vec3 entry, vec3 dir) {
 float mapStandIn(int i, vec3 uvFace, float depth) {
   float tau = 0.01 * depth;
 #if defined(SLICES) && MAP_STAND_IN > 1
-  ivec3 size = textureSize(lightMaps[i], 0);
+  ivec3 size = textureSize(lightMaps, 0);
   float u = clamp(depth / lights[i].map.w, 0.0, 1.0);
   vec3 at = vec3(uvFace.xy, (uvFace.z * float(SLICES) + 0.5 + u * float(SLICES - 1)) / float(size.z));
 #if MAP_STAND_IN == 2
-  tau += texelFetch(lightMaps[i], ivec3(min(at * vec3(size), vec3(size - 1))), 0).r;
+  tau += texelFetch(lightMaps, ivec3(min(at * vec3(size), vec3(size - 1))), 0).r;
 #elif MAP_STAND_IN == 3
-  tau += textureLod(lightMaps[i], at, 0.0).r;
+  tau += textureLod(lightMaps, at, 0.0).r;
 #else
   for (int l = 0; l < KNOT_LAYERS; ++l)
-    tau += dot(textureLod(lightKnots[i], vec3(uvFace.xy, float(KNOT_LAYERS) * uvFace.z + float(l)), 0.0), vec4(1.0));
+    tau += dot(textureLod(lightKnots, vec3(uvFace.xy, float(KNOT_LAYERS) * uvFace.z + float(l)), 0.0), vec4(1.0));
 #endif
 #endif
   return tau;
@@ -307,7 +302,7 @@ float mapStandIn(int i, vec3 uvFace, float depth) {
 // Optical depth toward light i from entry + s dir on the view ray.
 float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s) {
 #ifdef METHOD_AFM
-  vec3 c = sunMapAt0[i] + s * sunMapPerS[i], uvFace = vec3(c.xy, 0.0);
+  vec3 c = sunMapAt0[i] + s * sunMapPerS[i], uvFace = vec3(c.xy, lights[i].position.w);
   float depth = c.z, texelWorld;
   bool inMap = all(greaterThanEqual(c.xy, vec2(0.0))) && all(lessThanEqual(c.xy, vec2(1.0)));
 #ifdef LOCAL_LIGHTS

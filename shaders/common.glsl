@@ -23,7 +23,7 @@ uniform float sceneEpsilon;   // world length far below any feature (1e-5 of the
 
 struct LightData {
   vec4 radiance;        // rgb: color * intensity; w: type (0 directional, 1 point, 2 spot)
-  vec4 position;        // xyz: local position
+  vec4 position;        // xyz: local position; w: its first face in the camera pass's stacked maps
   vec4 direction;       // xyz: travel direction or spot axis; w: cos inner
   vec4 params;          // x: cos outer; y: faces (1 or 6); z: 1 if perspective; w: tan(half fov)
   mat4 lightFromLocal;  // light frame: +z along the light's travel (ortho) or the frustum axis
@@ -175,7 +175,7 @@ void texelRay(LightData L, ivec3 texel, out vec3 o, out vec3 d) {
   }
 }
 
-// Where x falls in light L's map: xy = uv, z = the face (0 for a sun, 0 to 5 for a cube map);
+// Where x falls in light L's map: xy = uv, z = the face's layer among all lights' faces;
 // s = depth along the texel's ray; texelWorld = the texel's footprint at x. False when x lies
 // outside the map.
 bool mapCoord(LightData L, vec3 x, out vec3 uvFace, out float s, out float texelWorld) {
@@ -196,6 +196,7 @@ bool mapCoord(LightData L, vec3 x, out vec3 uvFace, out float s, out float texel
     s = length(p);
     texelWorld = s * 2.0 * L.params.w / L.map.y;
   }
+  uvFace.z += L.position.w;  // the light's first face in the stacked map layers
   return all(greaterThanEqual(uvFace.xy, vec2(0.0))) && all(lessThanEqual(uvFace.xy, vec2(1.0)));
 }
 

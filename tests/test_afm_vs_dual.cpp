@@ -118,5 +118,67 @@ TEST(SamplesPerLookup, ConvergeToOneLookupASampleAsStepsGrow) {
   EXPECT_LT(errors[1], 0.25 * errors[0]);
 }
 
+
+// The sum of the images of `scene` with each of its lights alone (the background black).
+Image sumOfEachLightAlone(const GpuVolume& gpu, const Scene& scene) {
+  PassTimes times;
+  Image sum = renderer().renderScene(gpu, scene, times);
+  for (std::size_t p = 0; p < sum.rgba.size(); ++p)
+    if (p % 4 != 3) sum.rgba[p] = 0;
+  for (const Light& light : scene.lights) {
+    Scene alone = scene;
+    alone.lights = {light};
+    Image image = renderer().renderScene(gpu, alone, times);
+    for (std::size_t p = 0; p < sum.rgba.size(); ++p)
+      if (p % 4 != 3) sum.rgba[p] += image.rgba[p];
+  }
+  return sum;
+}
+
+// Light adds up: a render with several lights equals the sum of the renders with each light
+// alone, in both methods, so each light reads its own map and its own shadow map. The scene
+// of tests/scenes/smoke.json: a sun and a point light over a plane.
+TEST(Lights, SeveralLightsRenderAsTheSumOfEachAlone) {
+  Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene = parseSceneText(R"({"volume": "smoke",
+      "camera": {"position": [85, 60, 135], "look_at": [-7, 38, 0], "up": [0, 1, 0], "fov_y_deg": 45},
+      "lights": [{"type": "directional", "direction": [-1, -1, -0.5], "color": [1.0, 0.95, 0.85], "intensity": 3},
+                 {"type": "point", "position": [-40, 20, 40], "color": [0.4, 0.6, 1.0], "intensity": 3000}],
+      "medium": {"anisotropy": 0.3},
+      "solids": [{"type": "plane", "point": [0, -14, 0], "normal": [0, 1, 0], "albedo": [0.6, 0.6, 0.6]}],
+      "quality": "preview", "output": {"width": 160, "height": 90}})");
+  for (Method method : {Method::Afm, Method::Dual}) {
+    scene.method = method;
+    PassTimes times;
+    EXPECT_LT(relativeRmse(renderer().renderScene(gpu, scene, times), sumOfEachLightAlone(gpu, scene)), 1e-4)
+        << methodName(method);
+  }
+}
+
+// Several lights' maps reach the camera pass stacked in one texture, kept for the next render
+// with the same maps: a render whose maps differ, even by one light, must not read the kept
+// stack. Renders through built maps, alternating between two pairs of suns that share one,
+// each equal to the sum of its suns alone.
+TEST(Lights, TheStackedMapsFollowTheLightsFromRenderToRender) {
+  Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
+  GpuVolume gpu = renderer().upload(volume);
+  Scene ab = draftScene(80, 45), ac = ab;
+  Light a, b, c;
+  a.direction = glm::normalize(glm::dvec3(-1, -1, -0.5));
+  b.direction = glm::normalize(glm::dvec3(1, -1, 0.3));
+  c.direction = glm::normalize(glm::dvec3(0.2, -1, 1));
+  ab.lights = {a, b};
+  ac.lights = {a, c};
+  PassTimes times;
+  const LightMap mapA = renderer().buildLightMap(gpu, ab, 0, times), mapB = renderer().buildLightMap(gpu, ab, 1, times),
+                 mapC = renderer().buildLightMap(gpu, ac, 1, times);
+  const Image sumAb = sumOfEachLightAlone(gpu, ab), sumAc = sumOfEachLightAlone(gpu, ac);
+  for (int round = 0; round < 2; ++round) {
+    EXPECT_LT(relativeRmse(renderer().render(gpu, ab, {&mapA, &mapB}, times), sumAb), 1e-4) << round;
+    EXPECT_LT(relativeRmse(renderer().render(gpu, ac, {&mapA, &mapC}, times), sumAc), 1e-4) << round;
+  }
+}
+
 }  // namespace
 }  // namespace haze::test
