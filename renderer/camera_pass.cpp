@@ -47,11 +47,14 @@ Texture stack(const std::vector<const Texture*>& parts, GLenum target = GL_TEXTU
 }
 
 // The map textures the camera pass binds: one light's own, or every light's layers stacked in
-// `cache`, copied only when the maps differ from the last render's. (An array of samplers, a
+// `cache`, copied only when the maps differ from the last render of several lights'. (An array of samplers, a
 // light each, would need no copy, but with it llvmpipe shaded blocks of the smoke scene's
 // pixels from the wrong light's map: Lights.SeveralLightsRenderAsTheSumOfEachAlone.)
 const MapTextures& boundMaps(MapStack& cache, const std::vector<const LightMap*>& maps, bool shadows) {
-  if (maps.size() == 1) return *maps[0]->textures;
+  if (maps.size() == 1) {
+    cache = MapStack{};  // a render of one light frees the kept stack
+    return *maps[0]->textures;
+  }
   bool same = cache.shadows == shadows && cache.sources.size() == maps.size();
   for (std::size_t i = 0; same && i < maps.size(); ++i) same = cache.sources[i].lock() == maps[i]->textures;
   if (same) return cache.stacked;

@@ -62,7 +62,7 @@ struct Renderer::Programs {
   Texture blackbody;  // 1D, RGBA32F: blackbodyColor over [kBlackbodyMinKelvin, kBlackbodyMaxKelvin]
   Program shadow;
   std::map<std::string, Program> compiled;  // by file and defines (Renderer::program)
-  MapStack mapStack;  // the last render's, kept for the next one under the same lights
+  MapStack mapStack;  // the last render's of several lights, kept for the next one under them
 };
 
 }  // namespace haze
