@@ -47,9 +47,11 @@ Texture stack(const std::vector<const Texture*>& parts, GLenum target = GL_TEXTU
 }
 
 // The map textures the camera pass binds: one light's own, or every light's layers stacked in
-// `cache`, copied only when the maps differ from the last render of several lights'. (An array of samplers, a
-// light each, would need no copy, but with it llvmpipe shaded blocks of the smoke scene's
-// pixels from the wrong light's map: Lights.SeveralLightsRenderAsTheSumOfEachAlone.)
+// `cache`, copied only when the maps differ from those of the last render of several lights.
+// (A dynamically indexed array of samplers, one a light, cost llvmpipe a third of the camera
+// pass even in programs that never read a map; indexed in loops unrolled per light count, it
+// shaded blocks of the smoke scene's pixels from the wrong light's map:
+// Lights.SeveralLightsRenderAsTheSumOfEachAlone.)
 const MapTextures& boundMaps(MapStack& cache, const std::vector<const LightMap*>& maps, bool shadows) {
   if (maps.size() == 1) {
     cache = MapStack{};  // a render of one light frees the kept stack
@@ -127,9 +129,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   GLuint program = cameraProgram(volume, scene);
   glUseProgram(program);
   setVolumeUniforms(program, volume, scene);
-  // One array of every light's map layers (and one of shadow layers): a dynamically indexed
-  // array of samplers costs llvmpipe a third of the camera pass, even in programs that never
-  // read a map. With one light its own textures serve.
+  // Every light's map layers in one array, and their shadow layers in another (boundMaps).
   if (afm && !maps.empty()) {
     const MapTextures& bound = boundMaps(programs_->mapStack, maps, !scene.solids.empty());
     glBindTextureUnit(kLightMapUnit, bound.attenuation.name());
