@@ -94,6 +94,26 @@ TEST(LeaveOut, OpaqueRaysStopEarlyWithoutChangingTheImage) {
   EXPECT_LT(relativeRmse(stopped.image, full.image), 1e-3);
 }
 
+// haze-bench's stand-ins for the map lookup (RenderTuning::mapLookup) change only the lookup:
+// each takes the same march as the real one, sample for sample, so their times compare the
+// lookups alone. Their images are wrong by design, but valid.
+TEST(LeaveOut, LookupStandInsMarchTheSameSamplesAsTheMap) {
+  Volume volume = loadVolume(twoBlobs());
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene = small();
+  Rendered map = render(renderer(), gpu, scene);
+  for (MapLookup lookup : {MapLookup::Arithmetic, MapLookup::NearestFetch, MapLookup::TrilinearFetch,
+                           MapLookup::KnotFetches}) {
+    Renderer standIn;
+    standIn.tuning.mapLookup = lookup;
+    Rendered r = render(standIn, gpu, scene);
+    EXPECT_EQ(invalidPixels(r.image), 0) << int(lookup);
+    EXPECT_EQ(r.times.march.samples, map.times.march.samples) << int(lookup);
+    EXPECT_EQ(r.times.march.emptySkips, map.times.march.emptySkips) << int(lookup);
+    EXPECT_GT(relativeRmse(r.image, map.image), 1e-3) << int(lookup) << ": the stand-in read the map";
+  }
+}
+
 TEST(LeaveOut, SolidsCostAShadowMapAndSurfaceShadingOnlyWhenPresent) {
   Volume volume = loadVolume(twoBlobs());
   GpuVolume gpu = renderer().upload(volume);
