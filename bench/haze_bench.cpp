@@ -125,7 +125,8 @@ int main(int argc, char** argv) {
           [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, unlit, t); }); },
           [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, dual, t); }); }};
       for (const auto& r : standIn)
-        calls.push_back([&] { return bench::passMs("camera", [&](PassTimes& t) { r->render(gpu, slices, {&slicesMap}, t); }); });
+        calls.push_back(
+            [&] { return bench::passMs("camera", [&](PassTimes& t) { r->render(gpu, slices, {&slicesMap}, t); }); });
       const std::size_t firstMap = calls.size();
       for (std::size_t k = 0; k < maps.size(); ++k) {
         calls.push_back([&, k] { return bench::passMs("light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, afm[k], 0, t); }); });
