@@ -31,8 +31,11 @@ std::string readFile(const fs::path& file) {
 class TemporaryFile {
  public:
   explicit TemporaryFile(fs::path path) : path_(std::move(path)) {
-    fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0) throw Error(ErrorCode::Internal, "", "cannot create a temporary file");
+    fd_ = lockedBeforeNamed(path_);
+    if (fd_ < 0) {  // a file system without O_TMPFILE: named first, locked a moment later
+      fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+      if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0) throw Error(ErrorCode::Internal, "", "cannot create a temporary file");
+    }
   }
   ~TemporaryFile() {
     if (fd_ >= 0) ::close(fd_);
@@ -63,6 +66,20 @@ class TemporaryFile {
   const fs::path& path() const { return path_; }
 
  private:
+  // The file created without a name (O_TMPFILE), locked, then linked as `path`, so that no
+  // other server's scan of the folder ever finds it named and unlocked; -1 where the file
+  // system cannot.
+  static int lockedBeforeNamed(const fs::path& path) {
+    int fd = ::open(path.parent_path().c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0644);
+    if (fd < 0) return -1;
+    const std::string self = "/proc/self/fd/" + std::to_string(fd);
+    if (::flock(fd, LOCK_EX) != 0 || ::linkat(AT_FDCWD, self.c_str(), AT_FDCWD, path.c_str(), AT_SYMLINK_FOLLOW) != 0) {
+      ::close(fd);
+      return -1;
+    }
+    return fd;
+  }
+
   fs::path path_;
   int fd_ = -1;
   bool kept_ = false;
