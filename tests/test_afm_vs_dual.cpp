@@ -118,7 +118,6 @@ TEST(SamplesPerLookup, ConvergeToOneLookupASampleAsStepsGrow) {
   EXPECT_LT(errors[1], 0.25 * errors[0]);
 }
 
-
 // The sum of the images of `scene` with each of its lights alone (the background black).
 Image sumOfEachLightAlone(const GpuVolume& gpu, const Scene& scene) {
   PassTimes times;
@@ -158,8 +157,8 @@ TEST(Lights, SeveralLightsRenderAsTheSumOfEachAlone) {
 
 // Several lights' maps reach the camera pass stacked in one texture, kept for the next render
 // with the same maps: a render whose maps differ, even by one light, must not read the kept
-// stack. Renders through built maps, alternating between two pairs of suns that share one,
-// each equal to the sum of its suns alone.
+// stack, and one with the same maps reads it. Renders through built maps, twice in a row for
+// each of two pairs of suns that share one, each equal to the sum of its suns alone.
 TEST(Lights, TheStackedMapsFollowTheLightsFromRenderToRender) {
   Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
   GpuVolume gpu = renderer().upload(volume);
@@ -174,9 +173,11 @@ TEST(Lights, TheStackedMapsFollowTheLightsFromRenderToRender) {
   const LightMap mapA = renderer().buildLightMap(gpu, ab, 0, times), mapB = renderer().buildLightMap(gpu, ab, 1, times),
                  mapC = renderer().buildLightMap(gpu, ac, 1, times);
   const Image sumAb = sumOfEachLightAlone(gpu, ab), sumAc = sumOfEachLightAlone(gpu, ac);
-  for (int round = 0; round < 2; ++round) {
-    EXPECT_LT(relativeRmse(renderer().render(gpu, ab, {&mapA, &mapB}, times), sumAb), 1e-4) << round;
-    EXPECT_LT(relativeRmse(renderer().render(gpu, ac, {&mapA, &mapC}, times), sumAc), 1e-4) << round;
+  // ab, ab (the kept stack), ac, ac (kept), then again.
+  for (int render = 0; render < 8; ++render) {
+    const bool isAb = render % 4 < 2;
+    Image image = isAb ? renderer().render(gpu, ab, {&mapA, &mapB}, times) : renderer().render(gpu, ac, {&mapA, &mapC}, times);
+    EXPECT_LT(relativeRmse(image, isAb ? sumAb : sumAc), 1e-4) << "render " << render;
   }
 }
 
