@@ -1,9 +1,9 @@
 // haze-bench: per-pass timings of the renderer on one real volume, in one process, as ratios
 // against the unlit march (the floor: the same view march with no light), with where a light
-// lookup's time goes (RenderTuning::mapLookup's stand-ins); then the cost of 1 to 8 suns, what
-// each leave-out saves at preview quality (the same render with the part switched off), and
-// the view march's steps against samples per light lookup. Prints Markdown tables;
-// docs/PERFORMANCE.md records its output.
+// lookup's time goes (RenderTuning::mapLookup's stand-ins); then the cost of 1 to 8 suns (and
+// of 2 whose set changes every frame), what each leave-out saves at preview quality (the same
+// render with the part switched off), and the view march's steps against samples per light
+// lookup. Prints Markdown tables; docs/PERFORMANCE.md records its output.
 //   haze-bench [--volume FILE] [--runs N] [--width W --height H] [--reference-steps N]
 //              [--presets draft,preview,final] [--maps levels,slices,dct] [--presets-only]
 #include <algorithm>
@@ -171,6 +171,21 @@ int main(int argc, char** argv) {
       double dualMs = timePass(runs, "camera", [&](PassTimes& t) { renderer.renderScene(gpu, many, t); });
       if (lights == 1) afmOne = afmMs, dualOne = dualMs;
       std::printf("| %d | %.1f | %.2f | %.1f | %.2f |\n", lights, afmMs, afmMs / afmOne, dualMs, dualMs / dualOne);
+      std::fflush(stdout);
+    }
+    // Two suns, the second turned to and fro every frame (both of its maps built): each frame
+    // copies the maps into the camera pass's stack again, into the storage the last one kept.
+    {
+      Scene pair = denseSmoke(width, height, 2), turned = pair;
+      const glm::dvec3 d = pair.lights[1].direction;
+      turned.lights[1].direction = glm::normalize(glm::dvec3(-d.z, d.y, d.x));
+      const LightMap first = renderer.buildLightMap(gpu, pair, 0, ignored), second = renderer.buildLightMap(gpu, pair, 1, ignored),
+                     secondTurned = renderer.buildLightMap(gpu, turned, 1, ignored);
+      const double frameMs = 0.5 * timePass(runs, "camera", [&](PassTimes& t) {
+                               renderer.render(gpu, pair, {&first, &second}, t);
+                               renderer.render(gpu, turned, {&first, &secondTurned}, t);
+                             });
+      std::printf("| 2, the second turned every frame | %.1f | %.2f | | |\n", frameMs, frameMs / afmOne);
       std::fflush(stdout);
     }
 

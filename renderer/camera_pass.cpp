@@ -15,35 +15,43 @@ namespace {
 
 using namespace pass;
 
-// One 2D array (or 3D texture, as `target` says) holding the layers of `parts` (same size and
-// format), one part after another.
-Texture stack(const std::vector<const Texture*>& parts, GLenum target = GL_TEXTURE_2D_ARRAY) {
-  GLint width = 0, height = 0, format = 0, total = 0;
+// Copies the layers of `parts` (same size and format), one part after another, into `stacked`,
+// a 2D array (or 3D texture, as `target` says). Its storage is kept when it already has their
+// size and format: on llvmpipe allocating is most of the cost (131 of 134 ms for two `preview`
+// suns' slices; the copy into kept storage, 2 ms).
+void stackInto(Texture& stacked, const std::vector<const Texture*>& parts, GLenum target = GL_TEXTURE_2D_ARRAY) {
+  auto level0 = [](const Texture& t, GLenum parameter) {
+    GLint value = 0;
+    glGetTextureLevelParameteriv(t.name(), 0, parameter, &value);
+    return value;
+  };
+  const GLint width = level0(*parts[0], GL_TEXTURE_WIDTH), height = level0(*parts[0], GL_TEXTURE_HEIGHT);
+  const GLint format = level0(*parts[0], GL_TEXTURE_INTERNAL_FORMAT);
+  GLint total = 0;
   std::vector<GLint> depths;
-  for (const Texture* part : parts) {
-    GLint depth = 0;
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_WIDTH, &width);
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_HEIGHT, &height);
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
-    glGetTextureLevelParameteriv(part->name(), 0, GL_TEXTURE_DEPTH, &depth);
-    depths.push_back(depth);
-    total += depth;
-  }
+  for (const Texture* part : parts) total += depths.emplace_back(level0(*part, GL_TEXTURE_DEPTH));
   GLint maxLayers = 0;
   glGetIntegerv(target == GL_TEXTURE_3D ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
   if (total > maxLayers) throw tooManyMapLayers(total, maxLayers);  // checkMapsFit refuses it sooner
-  Texture stacked = createTexture(target);
-  glTextureStorage3D(stacked.name(), 1, GLenum(format), width, height, total);
-  for (GLenum parameter :
-       {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) {
-    GLint value = 0;
-    glGetTextureParameteriv(parts[0]->name(), parameter, &value);
-    glTextureParameteri(stacked.name(), parameter, value);
+  GLint stackedTarget = 0;
+  if (stacked) glGetTextureParameteriv(stacked.name(), GL_TEXTURE_TARGET, &stackedTarget);
+  const bool fits = stacked && GLenum(stackedTarget) == target && level0(stacked, GL_TEXTURE_WIDTH) == width &&
+                    level0(stacked, GL_TEXTURE_HEIGHT) == height && level0(stacked, GL_TEXTURE_DEPTH) == total &&
+                    level0(stacked, GL_TEXTURE_INTERNAL_FORMAT) == format;
+  if (!fits) {
+    stacked = Texture{};  // the old storage goes before the new one takes its memory
+    stacked = createTexture(target);
+    glTextureStorage3D(stacked.name(), 1, GLenum(format), width, height, total);
+    for (GLenum parameter :
+         {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R}) {
+      GLint value = 0;
+      glGetTextureParameteriv(parts[0]->name(), parameter, &value);
+      glTextureParameteri(stacked.name(), parameter, value);
+    }
   }
   for (std::size_t i = 0, layer = 0; i < parts.size(); layer += std::size_t(depths[i]), ++i)
     glCopyImageSubData(parts[i]->name(), target, 0, 0, 0, 0, stacked.name(), target, 0, 0, 0, GLint(layer), width,
                        height, depths[i]);
-  return stacked;
 }
 
 // The map textures the camera pass binds: one light's own, or every light's layers stacked in
@@ -65,11 +73,13 @@ const MapTextures& boundMaps(MapStack& cache, const std::vector<const LightMap*>
     for (const LightMap* map : maps) out.push_back(&(*map->textures.*member));
     return out;
   };
-  cache = MapStack{};  // frees the last stack before the new one takes its memory
+  cache.sources.clear();  // until the copies below are done
   const bool slices = maps[0]->kind == MapKind::Slices;
-  cache.stacked.attenuation = stack(parts(&MapTextures::attenuation), slices ? GL_TEXTURE_3D : GL_TEXTURE_2D_ARRAY);
-  if (slices) cache.stacked.knots = stack(parts(&MapTextures::knots));
-  if (shadows) cache.stacked.shadow = stack(parts(&MapTextures::shadow));
+  stackInto(cache.stacked.attenuation, parts(&MapTextures::attenuation), slices ? GL_TEXTURE_3D : GL_TEXTURE_2D_ARRAY);
+  if (slices) stackInto(cache.stacked.knots, parts(&MapTextures::knots));
+  else cache.stacked.knots = Texture{};
+  if (shadows) stackInto(cache.stacked.shadow, parts(&MapTextures::shadow));
+  else cache.stacked.shadow = Texture{};
   for (const LightMap* map : maps) cache.sources.push_back(map->textures);
   cache.shadows = shadows;
   return cache.stacked;
