@@ -44,7 +44,8 @@ double passMs(const std::string& pass, Render&& render) {
 // turns: one call of each a round, `runs` rounds after a warm-up round. A VM whose speed
 // drifts then slows them all alike, so the ratios between them hold where back-to-back
 // medians of one pass at a time would not. Each round starts one call further on, so no call
-// always follows the same one (a pass measured 1.6x slower right after a heavy one, 2026-12-21).
+// always follows the same one (one run's unlit march measured 1.6x its usual time, always
+// timed right after the DCT pass, 2026-12-21; not isolated).
 inline std::vector<double> timeInTurns(int runs, const std::vector<std::function<double()>>& calls) {
   const std::size_t n = calls.size();
   std::vector<std::vector<double>> samples(n);

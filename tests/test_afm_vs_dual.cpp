@@ -118,18 +118,19 @@ TEST(SamplesPerLookup, ConvergeToOneLookupASampleAsStepsGrow) {
   EXPECT_LT(errors[1], 0.25 * errors[0]);
 }
 
-// The sum of the images of `scene` with each of its lights alone (the background black).
+// The sum of the images of `scene` with each of its lights alone (the background black; alpha,
+// which no light changes, the first one's).
 Image sumOfEachLightAlone(const GpuVolume& gpu, const Scene& scene) {
   PassTimes times;
-  Image sum = renderer().renderScene(gpu, scene, times);
-  for (std::size_t p = 0; p < sum.rgba.size(); ++p)
-    if (p % 4 != 3) sum.rgba[p] = 0;
+  Image sum;
   for (const Light& light : scene.lights) {
     Scene alone = scene;
     alone.lights = {light};
     Image image = renderer().renderScene(gpu, alone, times);
-    for (std::size_t p = 0; p < sum.rgba.size(); ++p)
-      if (p % 4 != 3) sum.rgba[p] += image.rgba[p];
+    if (sum.rgba.empty()) sum = image;
+    else
+      for (std::size_t p = 0; p < sum.rgba.size(); ++p)
+        if (p % 4 != 3) sum.rgba[p] += image.rgba[p];
   }
   return sum;
 }
