@@ -433,10 +433,23 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     if (emitting) {
       volume.emission = BrickGrid(dims);
       std::uint64_t ignored = 0;
-      const std::uint64_t densityBytes = volume.density.bytes();
+      const openvdb::CoordBBox own = activeBox(*emitting);
+      if (!sameLattice && !own.empty()) {
+        Volume::Lattice& lattice = volume.emissionLattice.emplace();
+        const openvdb::Coord ownLo = own.min().offsetBy(-1);
+        lattice.indexMin = glm::ivec3(ownLo.x(), ownLo.y(), ownLo.z());
+        lattice.worldFromIndex = worldFromIndexOf(*emitting);
+        lattice.values = BrickGrid(glm::ivec3(own.dim().x() + 2, own.dim().y() + 2, own.dim().z() + 2));
+        auto copy = [&](const auto& grid) {
+          copyActive(file, grid, ownLo, lattice.values, ignored, volume.warnings, volume.bytes(), maxBytes);
+        };
+        emitting->isType<openvdb::FloatGrid>() ? copy(*openvdb::gridPtrCast<openvdb::FloatGrid>(emitting))
+                                               : copy(*openvdb::gridPtrCast<openvdb::DoubleGrid>(emitting));
+      }
+      const std::uint64_t otherBytes = volume.bytes();
       auto fill = [&](const auto& grid) {
-        return sameLattice ? copyActive(file, grid, lo, volume.emission, ignored, volume.warnings, densityBytes, maxBytes)
-                           : resample(file, grid, volume.worldFromIndex, lo, volume.emission, densityBytes, maxBytes);
+        return sameLattice ? copyActive(file, grid, lo, volume.emission, ignored, volume.warnings, otherBytes, maxBytes)
+                           : resample(file, grid, volume.worldFromIndex, lo, volume.emission, otherBytes, maxBytes);
       };
       volume.maxEmission = emitting->isType<openvdb::FloatGrid>() ? fill(*openvdb::gridPtrCast<openvdb::FloatGrid>(emitting))
                                                                   : fill(*openvdb::gridPtrCast<openvdb::DoubleGrid>(emitting));
@@ -447,6 +460,7 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
       volume.dims = glm::ivec3(0);
       volume.density = BrickGrid();
       volume.emission = BrickGrid();
+      volume.emissionLattice.reset();
     }
   }
   if (volume.empty()) volume.warnings.push_back("grid '" + volume.gridName + "' is empty; renders the background");

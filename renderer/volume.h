@@ -93,12 +93,25 @@ struct Volume {
   std::string emissionGrid;              // empty: no emission grid was asked for
   BrickGrid emission;                    // the emission grid on the same box (empty without one)
   float maxEmission = 0;
+  // An emission grid whose transform is not the density's keeps its own voxels too (index
+  // indexMin + u at u, one voxel of background around its active box), for the camera pass to
+  // sample through its own transform as SPEC §1 asks; `emission` then holds it resampled onto
+  // the density's voxels, which marks where the medium glows for the empty-space skip and
+  // stands in for it at coarser levels of detail. Level 0 only.
+  struct Lattice {
+    glm::ivec3 indexMin{0};
+    glm::dmat4 worldFromIndex{1.0};
+    BrickGrid values;
+  };
+  std::optional<Lattice> emissionLattice;
   std::uint64_t activeVoxels = 0;        // the file's leaf voxels plus voxels covered by active tiles
   std::vector<std::string> warnings;
 
   bool empty() const { return maxDensity <= 0 && maxEmission <= 0; }
   bool emits() const { return !emissionGrid.empty() && !empty(); }
-  std::uint64_t bytes() const { return density.bytes() + emission.bytes(); }
+  std::uint64_t bytes() const {
+    return density.bytes() + emission.bytes() + (emissionLattice ? emissionLattice->values.bytes() : 0);
+  }
   // The world length of a voxel's longest edge.
   double voxelWorld() const;
   // The world-space corners of the padded block's voxel-centre box [indexMin, indexMin+dims-1].

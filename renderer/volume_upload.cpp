@@ -107,8 +107,16 @@ GpuVolume Renderer::upload(const Volume& volume) const {
           if (blockTouches(volume.density, {x, y, z}) || (emits && blockTouches(volume.emission, {x, y, z})))
             touched.push_back(std::uint32_t((std::size_t(z) * gpu.blocks.y + y) * gpu.blocks.x + x));
 
+    // An emission grid on a lattice of its own gets a dense texture of its own, when one fits;
+    // the density's blocks then carry only where it glows.
+    const Volume::Lattice* lattice = emits && volume.emissionLattice ? &*volume.emissionLattice : nullptr;
+    const glm::ivec3 latticeDims = lattice ? lattice->values.dims() : glm::ivec3(0);
+    if (lattice && !(glm::all(glm::lessThanEqual(latticeDims, glm::ivec3(max3d))) &&
+                     std::uint64_t(latticeDims.x) * latticeDims.y * latticeDims.z * sizeof(float) <= kDenseLayoutMaxBytes))
+      lattice = nullptr;
+    const bool emissionInBlocks = emits && !lattice;
     std::optional<BrickAtlas> atlas;
-    if (gpu.sparse) atlas.emplace(touched.size(), emits, volume.file);
+    if (gpu.sparse) atlas.emplace(touched.size(), emissionInBlocks, volume.file);
     std::vector<float> density(BrickAtlas::kBrickValues), emission(BrickAtlas::kBrickValues, 0.0f);
     for (std::uint32_t index : touched) {
       const glm::ivec3 b(int(index % gpu.blocks.x), int(index / gpu.blocks.x % gpu.blocks.y),
@@ -128,8 +136,18 @@ GpuVolume Renderer::upload(const Volume& volume) const {
       textures->emission = std::move(atlas->emission);
     } else {
       textures->density = denseTexture(volume.density);
-      if (emits) textures->emission = denseTexture(volume.emission);
-      gpu.bytes = std::uint64_t(volume.dims.x) * volume.dims.y * volume.dims.z * sizeof(float) * (emits ? 2 : 1);
+      if (emissionInBlocks) textures->emission = denseTexture(volume.emission);
+      gpu.bytes = std::uint64_t(volume.dims.x) * volume.dims.y * volume.dims.z * sizeof(float) * (emissionInBlocks ? 2 : 1);
+    }
+    if (lattice) {
+      textures->emission = denseTexture(lattice->values);
+      gpu.bytes += std::uint64_t(latticeDims.x) * latticeDims.y * latticeDims.z * sizeof(float);
+      // density voxel -> density index -> world -> emission index -> emission voxel -> texture
+      gpu.emissionLattice = true;
+      gpu.emissionTexFromVoxel = glm::scale(glm::dmat4(1.0), 1.0 / glm::dvec3(latticeDims)) *
+                                 glm::translate(glm::dmat4(1.0), glm::dvec3(0.5) - glm::dvec3(lattice->indexMin)) *
+                                 glm::inverse(lattice->worldFromIndex) * volume.worldFromIndex *
+                                 glm::translate(glm::dmat4(1.0), glm::dvec3(volume.indexMin));
     }
     gpu.emits = emits;
   } else {

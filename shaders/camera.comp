@@ -42,8 +42,12 @@ uniform float minStepWorld;    // the shortest step either march takes: 1e-6 of 
 const float STIFF_RETRY = 16.0, STIFF_TARGET = 2.0;
 
 #ifdef EMISSION
-// Emission (SPEC §1): a second grid on the density's block, seen along the view ray only.
+// Emission (SPEC §1): a second grid, seen along the view ray only, on the density's block or,
+// EMISSION_LATTICE, on a lattice of its own.
 layout(binding = EMISSION_BINDING) uniform sampler3D emissionTex;
+#ifdef EMISSION_LATTICE
+uniform mat4 emissionTexFromVoxel;
+#endif
 layout(binding = BLACKBODY_BINDING) uniform sampler1D blackbodyTex;  // colour over [BLACKBODY_MIN, BLACKBODY_MAX] K
 uniform int emissionMode;      // 1 color, 2 blackbody
 uniform vec3 emissionScale;    // color: color * intensity; blackbody: intensity in x
@@ -51,7 +55,11 @@ uniform float temperatureScale;
 
 // Emitted radiance per unit length at voxel position v.
 vec3 emissionAt(vec3 v) {
+#ifdef EMISSION_LATTICE
+  float e = texture(emissionTex, (emissionTexFromVoxel * vec4(v, 1.0)).xyz).r;
+#else
   float e = max(texture(emissionTex, voxelTexCoord(v)).r, 0.0);
+#endif
   if (emissionMode == 1) return emissionScale * e;
   // Blackbody: sigma_SB T^4 / pi * 1e-6 times the colour, as Blender's Principled Volume.
   float kelvin = temperatureScale * e;

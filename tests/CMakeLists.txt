@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(haze_test_support STATIC support.cpp)
+add_library(haze_test_support STATIC support.cpp reference.cpp)
 target_link_libraries(haze_test_support PUBLIC haze_renderer haze_options GTest::gtest OpenVDB::openvdb)
 target_compile_definitions(haze_test_support PUBLIC
   HAZE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -9,7 +9,7 @@ target_compile_definitions(haze_test_support PUBLIC
   HAZE_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
 
 # One binary per suite; each test binary creates one EGL context.
-foreach(suite scene loader analytic afm_vs_dual stability golden leave_out sparse)
+foreach(suite scene loader analytic afm_vs_dual stability golden leave_out sparse reference)
   add_executable(test_${suite} test_${suite}.cpp)
   target_link_libraries(test_${suite} PRIVATE haze_test_support GTest::gtest_main)
   gtest_discover_tests(test_${suite} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

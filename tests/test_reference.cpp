@@ -1,0 +1,196 @@
+// Both methods against an independent CPU rendering of SPEC §1 (reference.h), on a small
+// procedural cloud with a rotated, non-uniformly scaled grid and negative values, through every
+// part of the model: suns, point and spot lights, the phase function, solids and their
+// shadows, colour and blackbody emission from a grid on a transform of its own, the
+// background and transparent output. Each method is checked at `final`, and must come closer
+// to the reference as its steps grow.
+#include <cmath>
+#include <iostream>
+#include <map>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "reference.h"
+#include "scene.h"
+#include "support.h"
+#include "volume.h"
+
+namespace haze::test {
+namespace {
+
+// A lumpy cloud, about 1 world unit across: a smooth blob whose rim dips below zero (negative
+// values count as 0) times a ripple, on a grid turned 35 degrees about (1, 2, 3), with voxels of
+// 0.05 x 0.04 x 0.06 and the box off the origin.
+GridSpec cloud() {
+  GridSpec spec;
+  spec.min = {0, 0, 0};
+  spec.max = {19, 24, 15};
+  spec.worldFromIndex = glm::translate(glm::dmat4(1.0), glm::dvec3(0.3, -0.2, 0.1)) *
+                        glm::rotate(glm::dmat4(1.0), glm::radians(35.0), glm::normalize(glm::dvec3(1, 2, 3))) *
+                        glm::scale(glm::dmat4(1.0), glm::dvec3(0.05, 0.04, 0.06)) *
+                        glm::translate(glm::dmat4(1.0), glm::dvec3(-9.5, -12, -7.5));
+  spec.value = [](glm::ivec3 i) {
+    const glm::dvec3 p = (glm::dvec3(i) - glm::dvec3(9.5, 12, 7.5)) / glm::dvec3(10, 12.5, 8);
+    const double blob = 1.15 - glm::dot(p, p);
+    return float(3 * blob * (1 + 0.6 * std::sin(0.9 * i.x) * std::cos(0.7 * i.y + 0.4 * i.z)));
+  };
+  return spec;
+}
+
+// A hot core on a grid of its own: coarser voxels (0.07), axis-aligned, offset from the cloud.
+GridSpec heat() {
+  GridSpec spec;
+  spec.name = "heat";
+  spec.min = {0, 0, 0};
+  spec.max = {9, 9, 9};
+  spec.worldFromIndex = glm::translate(glm::dmat4(1.0), glm::dvec3(0.02, -0.35, -0.05)) *
+                        glm::scale(glm::dmat4(1.0), glm::dvec3(0.07));
+  spec.value = [](glm::ivec3 i) {
+    const glm::dvec3 p = (glm::dvec3(i) - 4.5) / 4.5;
+    return float(std::max(0.0, 1 - glm::dot(p, p)) * 2 - 0.2);
+  };
+  return spec;
+}
+
+const std::filesystem::path& cloudFile() {
+  static const std::filesystem::path file = writeVdb("reference-cloud.vdb", {cloud(), heat()});
+  return file;
+}
+
+const std::string kCloudCamera = R"("camera": {"position": [0.6, 0.5, 2.2], "look_at": [0.1, -0.3, 0.1], "up": [0, 1, 0], "fov_y_deg": 40}, )";
+
+struct Case {
+  const char* name;
+  const char* file;  // under tests/data; empty: the procedural cloud
+  std::string body;  // the scene's keys but volume, quality and output
+  double tolerance;  // relative RMSE against the reference, for either method at `final`
+  bool transparent = false;
+  double stepVoxels = 0.25;  // the reference's march step
+};
+
+void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }
+
+std::filesystem::path fileOf(const Case& c) { return *c.file ? dataDir() / c.file : cloudFile(); }
+
+// The case's scene; without a camera, framed on the volume as the renderer frames it.
+Scene sceneOf(const Case& c, const std::string& quality) {
+  Scene scene = parseSceneText(R"({"volume": "v", )" + c.body + R"(, "quality": )" + quality +
+                               R"(, "output": {"width": 48, "height": 32, "transparent": )" +
+                               (c.transparent ? "true" : "false") + "}}");
+  if (!scene.camera) {
+    auto [lo, hi] = loadVolume(fileOf(c)).worldBounds();
+    scene.camera = frameCamera(lo, hi);
+  }
+  return scene;
+}
+
+std::vector<Case> cases() {
+  return {
+      {"sun-forward-scattering", "",
+       kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.4, -1, -0.3], "color": [1, 0.8, 0.6], "intensity": 3}],
+          "medium": {"density_scale": 2, "albedo": [0.9, 0.8, 0.7], "anisotropy": 0.6}, "background": [0.05, 0.1, 0.2])",
+       0.01},
+      {"point-light-inside", "",
+       kCloudCamera + R"("lights": [{"type": "point", "position": [0.3, -0.2, 0.1], "intensity": 0.6}],
+          "medium": {"density_scale": 1.5})",
+       0.01, true},
+      {"spot-edge-across-the-cloud", "",
+       kCloudCamera + R"("lights": [{"type": "spot", "position": [1.5, 1.2, 0.8], "direction": [-1.2, -1.4, -0.7], "inner_deg": 6,
+                      "outer_deg": 16, "intensity": 8}],
+          "medium": {"density_scale": 2, "anisotropy": -0.3})",
+       0.01},
+      {"solids-and-their-shadows", "",
+       kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.3, -1, -0.2], "intensity": 2},
+                     {"type": "point", "position": [-0.8, 0.4, 0.9], "color": [0.4, 0.6, 1], "intensity": 1.5}],
+          "medium": {"density_scale": 2},
+          "solids": [{"type": "plane", "point": [0, -0.75, 0], "normal": [0, 1, 0], "albedo": [0.6, 0.6, 0.5]},
+                     {"type": "sphere", "center": [0.55, -0.45, 0.35], "radius": 0.22, "albedo": [0.8, 0.3, 0.3]},
+                     {"type": "box", "min": [-0.75, -0.75, -0.3], "max": [-0.45, -0.2, 0.1], "albedo": [0.3, 0.7, 0.3]}])",
+       0.01},
+      {"colour-emission-on-its-own-grid", "",
+       kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 1}], "medium": {"density_scale": 1},
+          "emission": {"grid": "heat", "color": [1, 0.45, 0.12], "intensity": 4})",
+       0.01},
+      {"blackbody-emission", "",
+       kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 0.5}], "medium": {"density_scale": 1},
+          "emission": {"grid": "heat", "mode": "blackbody", "temperature_scale": 1500, "intensity": 3})",
+       0.01},
+      {"real-torus-under-a-sun", "Autodesk_arnold-usd_torus01.vdb",
+       R"("lights": [{"type": "directional", "direction": [-1, -1, -0.5], "intensity": 3}],
+          "medium": {"density_scale": 0.2, "anisotropy": 0.3})",
+       0.01, false, 0.05},
+      {"real-fire-lit-from-inside", "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb",
+       R"("lights": [{"type": "point", "position": [0, 0, 12], "intensity": 40}], "medium": {"density_scale": 1.5},
+          "emission": {"grid": "heat", "mode": "blackbody", "temperature_scale": 2500, "intensity": 4})",
+       0.01, true},
+  };
+}
+
+// The case's reference image, rendered once per test binary.
+const Image& referenceOf(const Case& c) {
+  static std::map<std::string, Image> images;
+  auto found = images.find(c.name);
+  if (found == images.end()) found = images.emplace(c.name, renderReference(fileOf(c), sceneOf(c, R"("final")"), c.stepVoxels)).first;
+  return found->second;
+}
+
+double maxAlphaDifference(const Image& a, const Image& b) {
+  double worst = 0;
+  for (std::size_t i = 3; i < a.rgba.size(); i += 4) worst = std::max(worst, double(std::abs(a.rgba[i] - b.rgba[i])));
+  return worst;
+}
+
+class Reference : public testing::TestWithParam<Case> {};
+
+TEST_P(Reference, BothMethodsAtFinalMatchTheIndependentRendering) {
+  const Case& c = GetParam();
+  Scene scene = sceneOf(c, R"("final")");
+  const Image& reference = referenceOf(c);
+  const Image coarser = renderReference(fileOf(c), scene, 2 * c.stepVoxels);
+  const double referenceSelf = relativeRmse(coarser, reference);
+  std::cout << c.name << ": the reference at half its steps is " << referenceSelf << " from it\n";
+  ASSERT_LT(referenceSelf, 0.2 * c.tolerance) << "the reference is converged well past the tolerance";
+  for (Method method : {Method::Dual, Method::Afm}) {
+    scene.method = method;
+    const Image image = renderFile(fileOf(c), scene);
+    EXPECT_EQ(invalidPixels(image), 0);
+    const double error = relativeRmse(image, reference), alpha = maxAlphaDifference(image, reference);
+    std::cout << c.name << ", " << methodName(method) << " at final: relative RMSE " << error
+              << ", largest alpha difference " << alpha << "\n";
+    EXPECT_LT(error, c.tolerance) << methodName(method);
+    EXPECT_LT(alpha, 0.01) << methodName(method);
+    if (HasFailure() || envFlag("HAZE_SAVE_IMAGES"))
+      saveImages(std::string("reference-") + c.name + "-" + methodName(method), image, &reference);
+  }
+}
+
+// Where either method approximates (view and light steps, the map), it converges to the model:
+// with view and light steps raised together from `draft`, each method's error against the
+// reference shrinks at every step count, on every case.
+TEST_P(Reference, BothMethodsConvergeToItAsTheStepsGrow) {
+  const Case& c = GetParam();
+  const Image& reference = referenceOf(c);
+  for (Method method : {Method::Dual, Method::Afm}) {
+    std::vector<double> errors;
+    for (int steps : {32, 128, 512}) {
+      Scene scene = sceneOf(c, R"({"preset": "draft", "view_steps": )" + std::to_string(steps) + R"(, "light_steps": )" +
+                                   std::to_string(steps) + "}");
+      scene.method = method;
+      errors.push_back(relativeRmse(renderFile(fileOf(c), scene), reference));
+    }
+    std::cout << c.name << ", " << methodName(method) << " at 32 / 128 / 512 steps: " << errors[0] << " / " << errors[1]
+              << " / " << errors[2] << "\n";
+    EXPECT_LT(errors[1], errors[0]) << methodName(method);
+    EXPECT_LT(errors[2], errors[1]) << methodName(method);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
+                         [](const testing::TestParamInfo<Case>& info) {
+                           std::string name = info.param.name;
+                           for (char& ch : name) ch = ch == '-' ? '_' : ch;
+                           return name;
+                         });
+
+}  // namespace
+}  // namespace haze::test
