@@ -40,13 +40,19 @@ int wantedLevel(const VolumeShape& shape, const Scene& scene) {
 }
 
 std::uint64_t gpuBytesEstimate(const Volume& volume) {
-  const std::uint64_t grids = volume.emits() ? 2 : 1;
+  // An emission grid on a lattice of its own is a dense texture beside the density's voxels.
+  std::uint64_t lattice = 0;
+  if (volume.emits() && volume.emissionLattice) {
+    const glm::u64vec3 own(volume.emissionLattice->values.dims());
+    lattice = own.x * own.y * own.z * sizeof(float);
+  }
+  const std::uint64_t grids = volume.emits() && !lattice ? 2 : 1;
   const glm::u64vec3 dims(volume.dims);
   const std::uint64_t dense = dims.x * dims.y * dims.z * sizeof(float) * grids;
   const std::uint64_t table = BrickGrid::indexBytes(volume.dims) * 2;  // 8 bytes a block
-  if (glm::all(glm::lessThanEqual(volume.dims, glm::ivec3(2048))) && dense <= kDenseLayoutMaxBytes) return dense + table;
-  const std::uint64_t bricks = volume.density.brickCount() + volume.emission.brickCount() + 1;
-  return bricks * (kBrick + 1) * (kBrick + 1) * (kBrick + 1) * sizeof(float) * grids + table;
+  if (glm::all(glm::lessThanEqual(volume.dims, glm::ivec3(2048))) && dense <= kDenseLayoutMaxBytes) return dense + table + lattice;
+  const std::uint64_t bricks = volume.density.brickCount() + (lattice ? 0 : volume.emission.brickCount()) + 1;
+  return bricks * (kBrick + 1) * (kBrick + 1) * (kBrick + 1) * sizeof(float) * grids + table + lattice;
 }
 
 Volume coarsenTo(Volume volume, int level, std::uint64_t gpuBudgetBytes) {

@@ -162,6 +162,16 @@ TEST_P(Reference, BothMethodsAtFinalMatchTheIndependentRendering) {
     if (HasFailure() || envFlag("HAZE_SAVE_IMAGES"))
       saveImages(std::string("reference-") + c.name + "-" + methodName(method), image, &reference);
   }
+  // The sparse layout too: its brick atlas, and the emission's own texture beside it.
+  static Renderer sparse;
+  sparse.tuning.layout = VolumeLayout::Sparse;
+  const Volume volume = loadVolume(fileOf(c), scene.grid, kDefaultMaxVolumeBytes, scene.emission ? scene.emission->grid : "");
+  const GpuVolume gpu = sparse.upload(volume);
+  ASSERT_TRUE(gpu.sparse);
+  PassTimes times;
+  const double error = relativeRmse(sparse.renderScene(gpu, scene, times), reference);
+  std::cout << c.name << ", " << methodName(scene.method) << " at final, sparse layout: relative RMSE " << error << "\n";
+  EXPECT_LT(error, c.tolerance);
 }
 
 // Where either method approximates (view and light steps, the map), it converges to the model:
