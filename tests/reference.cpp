@@ -22,7 +22,8 @@ constexpr double kPi = 3.14159265358979323846;
 openvdb::Vec3d vdb(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
 glm::dvec3 glmOf(const openvdb::Vec3d& v) { return {v.x(), v.y(), v.z()}; }
 
-// One grid as SPEC §1 reads it: negative values and inactive voxels count as the background, 0.
+// One grid as SPEC §1 reads it: negative, NaN and infinite values and inactive voxels count as
+// the background, 0.
 struct Field {
   openvdb::FloatGrid::Ptr grid;
   glm::dvec3 indexLo{0}, indexHi{-1};  // the trilinear support of the active voxels, in index space
@@ -50,7 +51,7 @@ Field loadField(const openvdb::GridBase::Ptr& base, const std::filesystem::path&
   field.grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
   if (!field.grid) throw std::runtime_error(file.string() + ": grid '" + base->getName() + "' is not a float grid");
   for (auto value = field.grid->tree().beginValueAll(); value; ++value)
-    if (!value.isValueOn() || *value < 0) value.setValue(0.0f);
+    if (!value.isValueOn() || !std::isfinite(*value) || *value < 0) value.setValue(0.0f);
   const openvdb::CoordBBox box = field.grid->evalActiveVoxelBoundingBox();
   if (!box.empty()) {
     field.indexLo = glmOf(box.min().asVec3d()) - 1.0;
