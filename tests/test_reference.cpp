@@ -1,9 +1,10 @@
 // Both methods against an independent CPU rendering of SPEC §1 (reference.h), on a small
-// procedural cloud with a rotated, non-uniformly scaled grid and negative values, through every
-// part of the model: suns, point and spot lights, the phase function, solids and their
-// shadows, colour and blackbody emission from a grid on a transform of its own, the
-// background and transparent output. Each method is checked at `final`, and must come closer
-// to the reference as its steps grow.
+// procedural cloud (a rotated, non-uniformly scaled grid with negative values) and four bundled
+// files, through every part of the model: suns, point and spot lights, the phase function, a
+// camera inside the medium, solids and their shadows, colour and blackbody emission from a grid
+// on a transform of its own, active tiles, the background and transparent output. Each method
+// is checked at `final`, in both volume layouts, and must come closer to the reference as its
+// steps grow.
 #include <cmath>
 #include <iostream>
 #include <map>
@@ -162,7 +163,7 @@ TEST_P(Reference, BothMethodsAtFinalMatchTheIndependentRendering) {
   const Image& reference = referenceOf(c);
   const Image coarser = renderReference(fileOf(c), scene, 2 * c.stepVoxels);
   const double referenceSelf = relativeRmse(coarser, reference);
-  std::cout << c.name << ": the reference at half its steps is " << referenceSelf << " from it\n";
+  std::cout << c.name << ": the reference at twice its step is " << referenceSelf << " from it\n";
   ASSERT_LT(referenceSelf, 0.2 * c.tolerance) << "the reference is converged well past the tolerance";
   for (Method method : {Method::Dual, Method::Afm}) {
     scene.method = method;
