@@ -1,5 +1,5 @@
 // Both methods against an independent CPU rendering of SPEC §1 (reference.h), on a small
-// procedural cloud (a rotated, non-uniformly scaled grid with negative values) and four bundled
+// procedural cloud (a rotated, non-uniformly scaled grid with negative values) and five bundled
 // files, through every part of the model: suns, point and spot lights, the phase function, a
 // camera inside the medium, solids and their shadows, colour and blackbody emission from a grid
 // on a transform of its own, active tiles, the background and transparent output. Each method
@@ -123,6 +123,18 @@ std::vector<Case> cases() {
                      {"type": "directional", "direction": [1, -0.2, -0.3], "color": [1, 0.7, 0.4], "intensity": 1}],
           "medium": {"density_scale": 1, "anisotropy": 0.5})",
        0.01, false, 0.1},
+      {"spot-inside-the-cloud", "",
+       kCloudCamera + R"("lights": [{"type": "spot", "position": [0.25, -0.1, 0.15], "direction": [1, -0.3, 0.4], "inner_deg": 25,
+                                     "outer_deg": 40, "color": [0.5, 0.8, 1], "intensity": 0.4}],
+          "medium": {"density_scale": 1.5, "anisotropy": 0.3})",
+       0.01},
+      {"plane-through-the-cloud-two-suns", "",
+       kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.2, -1, -0.6], "intensity": 2},
+                                    {"type": "directional", "direction": [0.8, -0.3, -0.5], "color": [1, 0.5, 0.3], "intensity": 1}],
+          "medium": {"density_scale": 2, "anisotropy": -0.2},
+          "solids": [{"type": "plane", "point": [0, -0.25, 0], "normal": [0.1, 1, 0.2], "albedo": [0.7, 0.7, 0.7]}],
+          "background": [0.02, 0.02, 0.05])",
+       0.01},
       {"real-torus-under-a-sun", "Autodesk_arnold-usd_torus01.vdb",
        R"("lights": [{"type": "directional", "direction": [-1, -1, -0.5], "intensity": 3}],
           "medium": {"density_scale": 0.2, "anisotropy": 0.3})",
@@ -134,6 +146,9 @@ std::vector<Case> cases() {
       {"real-block-of-active-tiles", "Housz_HSim_writer.vdb",
        R"("lights": [{"type": "directional", "direction": [-0.6, -1, -0.3], "intensity": 3}], "medium": {"density_scale": 0.05})",
        0.01, false, 0.5},
+      {"real-first-of-three-grids-named-density", "Autodesk_arnold-usd_grids.vdb",
+       R"("lights": [{"type": "directional", "direction": [-0.5, -1, -0.3], "intensity": 3}], "medium": {"density_scale": 2})",
+       0.01, false, 0.05},
       {"real-fire-lit-from-inside", "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb",
        R"("lights": [{"type": "point", "position": [0, 0, 12], "intensity": 40}], "medium": {"density_scale": 1.5},
           "emission": {"grid": "heat", "mode": "blackbody", "temperature_scale": 2500, "intensity": 4})",
