@@ -53,8 +53,19 @@ GridSpec heat() {
   return spec;
 }
 
+// Sparks: isolated hot voxels 0.02 across, under half the cloud's voxel, some in its empty corners.
+GridSpec sparks() {
+  GridSpec spec;
+  spec.name = "sparks";
+  spec.min = {0, 0, 0};
+  spec.max = {49, 49, 49};
+  spec.worldFromIndex = glm::translate(glm::dmat4(1.0), glm::dvec3(-0.2, -0.7, -0.4)) * glm::scale(glm::dmat4(1.0), glm::dvec3(0.02));
+  spec.value = [](glm::ivec3 i) { return (i.x * 7 + i.y * 13 + i.z * 5) % 31 == 0 && (i.x + i.y) % 3 == 0 ? 40.0f : 0.0f; };
+  return spec;
+}
+
 const std::filesystem::path& cloudFile() {
-  static const std::filesystem::path file = writeVdb("reference-cloud.vdb", {cloud(), heat()});
+  static const std::filesystem::path file = writeVdb("reference-cloud.vdb", {cloud(), heat(), sparks()});
   return file;
 }
 
@@ -116,6 +127,10 @@ std::vector<Case> cases() {
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 0.5}], "medium": {"density_scale": 1},
           "emission": {"grid": "heat", "mode": "blackbody", "temperature_scale": 1500, "intensity": 3})",
        0.01},
+      {"sparks-finer-than-the-cloud", "",
+       kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 0.3}], "medium": {"density_scale": 0.5},
+          "emission": {"grid": "sparks", "color": [1, 0.8, 0.3], "intensity": 1})",
+       0.01, false, 0.05},
       {"camera-inside-by-matrix-hard-spot-and-sun", "",
        R"("camera": {"matrix": [0.8660254, 0, -0.5, 0, 0, 1, 0, 0, 0.5, 0, 0.8660254, 0, 0.4, -0.15, 0.3, 1], "fov_y_deg": 70},
           "lights": [{"type": "spot", "position": [0.3, 1.2, 0.1], "direction": [0, -1, 0], "inner_deg": 12, "outer_deg": 12,
