@@ -202,6 +202,24 @@ Solid readSolid(const json& value, const std::string& path) {
   return solid;
 }
 
+// The slices a slices map of a scene that gives no `coefficients` stores: at least one for
+// every 8 light steps, so that more light steps converge along the ray too, the next count up
+// where S - 1 is a multiple of the 7 warp segments (slices on the knots: docs/RENDERING.md).
+// Never below the preset's, and within what one render's slices may take on llvmpipe
+// (kSliceLayers in one 3D texture, a cube map six faces of them).
+constexpr int kSliceLayers = 2048;
+int slicesForSteps(const Quality& q, const std::vector<Light>& lights) {
+  if (q.map != MapKind::Slices) return q.coefficients;
+  int faces = 0;
+  for (const Light& light : lights) faces += light.type == LightType::Directional ? 1 : 6;
+  auto valid = [](int s) { return (s - 1) % kWarpSegments != 0; };
+  int most = std::min(Limits::kMaxCoefficients, kSliceLayers / std::max(faces, 1) / 4 * 4);
+  while (most > q.coefficients && !valid(most)) most -= 4;
+  int wanted = (q.lightSteps / 8 + 3) / 4 * 4;
+  while (!valid(wanted)) wanted += 4;
+  return std::max(q.coefficients, std::min(wanted, most));
+}
+
 // A map size for a scene that gives none: its texels no coarser than the view ray's spacing of
 // lookups (a sun's map spans the box's projection, at most its diagonal, in mapSize texels; a
 // lookup comes every samplesPerLookup view steps of the diagonal over viewSteps), so that more
@@ -235,6 +253,7 @@ Quality readQuality(const json& value, const std::vector<Light>& lights) {
   } else {
     q.lod = r.integer("lod", q.lod, 0, Quality::kMaxLevel);
   }
+  if (!r.has("coefficients")) q.coefficients = slicesForSteps(q, lights);
   if (!r.has("map_size")) q.mapSize = mapSizeForSteps(q, lights);
   r.finish();
   return q;

@@ -16,7 +16,7 @@ struct Limits {
   static constexpr int kMaxImageSide = 8192;
   static constexpr long kMaxPixels = 4096L * 4096L;
   static constexpr int kMinMapSize = 16, kMaxMapSize = 2048;
-  static constexpr int kMinCoefficients = 4, kMaxCoefficients = 64;
+  static constexpr int kMinCoefficients = 4, kMaxCoefficients = 128;
   static constexpr int kMaxSteps = 4096;
   static constexpr int kMaxSamplesPerLookup = 8;
   static constexpr int kMaxLights = 8;

@@ -83,6 +83,31 @@ TEST(Scene, MapSizeFollowsTheViewStepsUnlessGiven) {
   EXPECT_EQ(mapSize(R"({"preset": "draft", "view_steps": 4096})", points), 516);
 }
 
+// A slices map whose scene gives no coefficients stores at least one slice for every 8 light
+// steps, so more light steps converge along the map's rays; the count skips those where S - 1
+// is a multiple of the 7 warp segments, stays within one render's 2048 slice layers, and is
+// never below its preset's. Given coefficients, and other maps, stay as given.
+TEST(Scene, SlicesFollowTheLightStepsUnlessGiven) {
+  auto slices = [](const std::string& quality, const std::string& lights = "") {
+    return parseSceneText(R"({"volume": "a", )" + lights + R"("quality": )" + quality + "}").quality.coefficients;
+  };
+  for (const char* preset : {"draft", "preview", "final"})
+    EXPECT_EQ(slices(std::string(R"({"preset": ")") + preset + R"("})"), qualityPreset(preset).coefficients) << preset;
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 128})"), qualityPreset("draft").coefficients);  // 16 < 24
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 256})"), 32);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 384})"), 48);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 512})"), 68);  // 64 - 1 = 63 = 9 x 7
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024})"), 128);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 4096})"), Limits::kMaxCoefficients);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024, "coefficients": 16})"), 16);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024, "map": "levels"})"), qualityPreset("draft").coefficients);
+  // Eight point lights: 48 cube faces share 2048 layers, 42 each, so 40.
+  std::string points = R"("lights": [)";
+  for (int i = 0; i < Limits::kMaxLights; ++i) points += std::string(i ? ", " : "") + R"({"type": "point", "position": [0, 0, 0]})";
+  points += "], ";
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 4096})", points), 40);
+}
+
 // A scene without "quality" renders at preview: the preset's values, not other defaults.
 TEST(Scene, MissingQualityIsThePreviewPresetsValues) {
   for (const Quality& q : {parseSceneText(R"({"volume": "a"})").quality, Scene{}.quality}) {
