@@ -224,9 +224,13 @@ class Reference {
     const std::optional<Hit> hit = nearestSolid(scene_.solids, o, d, 0, kInfinity);
     const double tEnd = hit ? hit->t : kInfinity;
     auto [t0, t1] = density_.interval(o, d);
-    if (emission_) {
-      auto [e0, e1] = emission_->interval(o, d);
-      if (e0 < e1) t0 = t0 < t1 ? std::min(t0, e0) : e0, t1 = std::max(t1, e1);
+    if (emission_) {  // the medium's extent is the union of both grids' boxes
+      const auto [e0, e1] = emission_->interval(o, d);
+      if (e0 < e1) {
+        const bool meetsDensity = t0 < t1;
+        t0 = meetsDensity ? std::min(t0, e0) : e0;
+        t1 = meetsDensity ? std::max(t1, e1) : e1;
+      }
     }
     t0 = std::max(t0, 0.0);
     t1 = std::min(t1, tEnd);
@@ -298,7 +302,8 @@ class Reference {
     const int n = int(std::ceil((s1 - s0) / step_));
     const double h = (s1 - s0) / n;
     double tau = 0;
-    for (int i = 0; i < n && tau < 50; ++i) tau += h * scene_.densityScale * samplers.density.at(x + (s0 + (i + 0.5) * h) * arrival.toLight);
+    for (int i = 0; i < n && tau < 50; ++i)
+      tau += h * scene_.densityScale * samplers.density.at(x + (s0 + (i + 0.5) * h) * arrival.toLight);
     return std::exp(-tau);
   }
 
