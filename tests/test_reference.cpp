@@ -6,6 +6,7 @@
 // is checked at `final`, in both volume layouts, and must come closer to the reference as its
 // steps grow.
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <map>
 
@@ -19,53 +20,45 @@
 namespace haze::test {
 namespace {
 
+// A grid named `name` over the index box [0, last], cubic voxels of `voxel` from `origin`.
+GridSpec axisAligned(const char* name, int last, double voxel, glm::dvec3 origin, std::function<float(glm::ivec3)> value) {
+  GridSpec spec;
+  spec.name = name;
+  spec.max = glm::ivec3(last);
+  spec.worldFromIndex = glm::translate(glm::dmat4(1.0), origin) * glm::scale(glm::dmat4(1.0), glm::dvec3(voxel));
+  spec.value = std::move(value);
+  return spec;
+}
+
 // A lumpy cloud, about 1 world unit across: a smooth blob whose rim dips below zero (negative
 // values count as 0) times a ripple, on a grid turned 35 degrees about (1, 2, 3), with voxels of
-// 0.05 x 0.04 x 0.06 and the box off the origin.
-GridSpec cloud() {
-  GridSpec spec;
-  spec.min = {0, 0, 0};
-  spec.max = {19, 24, 15};
-  spec.worldFromIndex = glm::translate(glm::dmat4(1.0), glm::dvec3(0.3, -0.2, 0.1)) *
-                        glm::rotate(glm::dmat4(1.0), glm::radians(35.0), glm::normalize(glm::dvec3(1, 2, 3))) *
-                        glm::scale(glm::dmat4(1.0), glm::dvec3(0.05, 0.04, 0.06)) *
-                        glm::translate(glm::dmat4(1.0), glm::dvec3(-9.5, -12, -7.5));
-  spec.value = [](glm::ivec3 i) {
+// 0.05 x 0.04 x 0.06 and the box off the origin. With it in one file:
+// - `heat`, a hot core on a grid of its own: coarser voxels (0.07), axis-aligned, offset;
+// - `sparks`, isolated hot voxels 0.02 across (under half the cloud's), some in its empty corners.
+std::vector<GridSpec> cloudGrids() {
+  GridSpec cloud;
+  cloud.max = {19, 24, 15};
+  cloud.worldFromIndex = glm::translate(glm::dmat4(1.0), glm::dvec3(0.3, -0.2, 0.1)) *
+                         glm::rotate(glm::dmat4(1.0), glm::radians(35.0), glm::normalize(glm::dvec3(1, 2, 3))) *
+                         glm::scale(glm::dmat4(1.0), glm::dvec3(0.05, 0.04, 0.06)) *
+                         glm::translate(glm::dmat4(1.0), glm::dvec3(-9.5, -12, -7.5));
+  cloud.value = [](glm::ivec3 i) {
     const glm::dvec3 p = (glm::dvec3(i) - glm::dvec3(9.5, 12, 7.5)) / glm::dvec3(10, 12.5, 8);
     const double blob = 1.15 - glm::dot(p, p);
     return float(3 * blob * (1 + 0.6 * std::sin(0.9 * i.x) * std::cos(0.7 * i.y + 0.4 * i.z)));
   };
-  return spec;
-}
-
-// A hot core on a grid of its own: coarser voxels (0.07), axis-aligned, offset from the cloud.
-GridSpec heat() {
-  GridSpec spec;
-  spec.name = "heat";
-  spec.min = {0, 0, 0};
-  spec.max = {9, 9, 9};
-  spec.worldFromIndex = glm::translate(glm::dmat4(1.0), glm::dvec3(0.02, -0.35, -0.05)) *
-                        glm::scale(glm::dmat4(1.0), glm::dvec3(0.07));
-  spec.value = [](glm::ivec3 i) {
+  GridSpec heat = axisAligned("heat", 9, 0.07, {0.02, -0.35, -0.05}, [](glm::ivec3 i) {
     const glm::dvec3 p = (glm::dvec3(i) - 4.5) / 4.5;
     return float(std::max(0.0, 1 - glm::dot(p, p)) * 2 - 0.2);
-  };
-  return spec;
-}
-
-// Sparks: isolated hot voxels 0.02 across, under half the cloud's voxel, some in its empty corners.
-GridSpec sparks() {
-  GridSpec spec;
-  spec.name = "sparks";
-  spec.min = {0, 0, 0};
-  spec.max = {49, 49, 49};
-  spec.worldFromIndex = glm::translate(glm::dmat4(1.0), glm::dvec3(-0.2, -0.7, -0.4)) * glm::scale(glm::dmat4(1.0), glm::dvec3(0.02));
-  spec.value = [](glm::ivec3 i) { return (i.x * 7 + i.y * 13 + i.z * 5) % 31 == 0 && (i.x + i.y) % 3 == 0 ? 40.0f : 0.0f; };
-  return spec;
+  });
+  GridSpec sparks = axisAligned("sparks", 49, 0.02, {-0.2, -0.7, -0.4}, [](glm::ivec3 i) {
+    return (i.x * 7 + i.y * 13 + i.z * 5) % 31 == 0 && (i.x + i.y) % 3 == 0 ? 40.0f : 0.0f;
+  });
+  return {cloud, heat, sparks};
 }
 
 const std::filesystem::path& cloudFile() {
-  static const std::filesystem::path file = writeVdb("reference-cloud.vdb", {cloud(), heat(), sparks()});
+  static const std::filesystem::path file = writeVdb("reference-cloud.vdb", cloudGrids());
   return file;
 }
 
