@@ -203,10 +203,10 @@ Solid readSolid(const json& value, const std::string& path) {
 }
 
 // The slices a slices map of a scene that gives no `coefficients` stores: at least one for
-// every 8 light steps, so that more light steps converge along the ray too, the next count up
-// where S - 1 is a multiple of the 7 warp segments (slices on the knots: docs/RENDERING.md).
-// Never below the preset's, and within what one render's slices may take on llvmpipe
-// (kSliceLayers in one 3D texture, a cube map six faces of them).
+// every 8 light steps, so that more light steps converge along the ray too; a count S whose
+// S - 1 is a multiple of the 7 warp segments (slices on the knots: docs/RENDERING.md) gives way
+// to the next one up. Never below the preset's, and within what one render's slices may take
+// on llvmpipe (kSliceLayers in one 3D texture, a cube map six faces of them).
 constexpr int kSliceLayers = 2048;
 int slicesForSteps(const Quality& q, const std::vector<Light>& lights) {
   if (q.map != MapKind::Slices) return q.coefficients;
