@@ -173,7 +173,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
                                     ? glm::vec3(scene.emission->color * scene.emission->intensity)
                                     : glm::vec3(emits ? float(scene.emission->intensity) : 0.0f));
   set(program, "temperatureScale", emits ? float(scene.emission->temperatureScale) : 0.0f);
-  if (emits && volume.emissionLattice) set(program, "emissionTexFromVoxel", glm::mat4(volume.emissionTexFromVoxel));
+  if (emits && volume.emissionTexFromVoxel) set(program, "emissionTexFromVoxel", glm::mat4(*volume.emissionTexFromVoxel));
   glBindTextureUnit(kEmissionUnit, (emits ? volume.textures->emission : volume.textures->density).name());
   glBindTextureUnit(kEmissionUnit + 1, programs_->blackbody.name());
   std::uint32_t zeroCounts[10] = {};  // camera.comp's Counts: five 64-bit counts as (low, high)

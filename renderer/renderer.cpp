@@ -98,7 +98,8 @@ unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) co
                                                            "#define SAMPLES_PER_LOOKUP " + std::to_string(scene.quality.samplesPerLookup) + "\n"
                                                      : std::string("#define METHOD_DUAL 1\n"));
   defines += "#define LIGHT_COUNT " + std::to_string(scene.lights.size()) + "\n";
-  if (scene.emission && volume.emits) defines += volume.emissionLattice ? "#define EMISSION 1\n#define EMISSION_LATTICE 1\n" : "#define EMISSION 1\n";
+  if (scene.emission && volume.emits) defines += "#define EMISSION 1\n";
+  if (scene.emission && volume.emits && volume.emissionTexFromVoxel) defines += "#define EMISSION_LATTICE 1\n";
   if (std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.type != LightType::Directional; }))
     defines += "#define LOCAL_LIGHTS 1\n";
   if (!scene.solids.empty()) defines += "#define SOLIDS 1\n";

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -113,10 +114,9 @@ struct MapTextures;
 struct GpuVolume {
   std::shared_ptr<const VolumeTextures> textures;  // density, emission (if any), block table
   bool emits = false;                              // it holds an emission grid
-  // The emission grid on its own lattice (Volume::emissionLattice), one dense texture: the
-  // texture coordinate of a density voxel position is emissionTexFromVoxel times it.
-  bool emissionLattice = false;
-  glm::dmat4 emissionTexFromVoxel{1};
+  // Set when the emission grid is on its own lattice (Volume::emissionLattice), one dense
+  // texture: the texture coordinate of a density voxel position is this times it.
+  std::optional<glm::dmat4> emissionTexFromVoxel;
   bool sparse = false;                             // VolumeLayout::Sparse
   int level = 0;                                   // the Volume's level of detail
   glm::ivec3 dims{1};

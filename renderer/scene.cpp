@@ -202,6 +202,13 @@ Solid readSolid(const json& value, const std::string& path) {
   return solid;
 }
 
+// The map faces of `lights` at the most: one a sun, six a point or spot light (a cube).
+std::uint64_t mapFaces(const std::vector<Light>& lights) {
+  std::uint64_t faces = 0;
+  for (const Light& light : lights) faces += light.type == LightType::Directional ? 1 : 6;
+  return faces;
+}
+
 // The slices a slices map of a scene that gives no `coefficients` stores: at least one for
 // every 8 light steps, so that more light steps converge along the ray too; a count S whose
 // S - 1 is a multiple of the 7 warp segments (slices on the knots: docs/RENDERING.md) gives way
@@ -210,8 +217,7 @@ Solid readSolid(const json& value, const std::string& path) {
 constexpr int kSliceLayers = 2048;
 int slicesForSteps(const Quality& q, const std::vector<Light>& lights) {
   if (q.map != MapKind::Slices) return q.coefficients;
-  int faces = 0;
-  for (const Light& light : lights) faces += light.type == LightType::Directional ? 1 : 6;
+  const int faces = int(mapFaces(lights));
   auto valid = [](int s) { return (s - 1) % kWarpSegments != 0; };
   int most = std::min(Limits::kMaxCoefficients, kSliceLayers / std::max(faces, 1) / 4 * 4);
   while (most > q.coefficients && !valid(most)) most -= 4;
@@ -227,9 +233,7 @@ int slicesForSteps(const Quality& q, const std::vector<Light>& lights) {
 // below the preset's size, and within a quarter of Limits::kMaxMapBytes for the scene's
 // lights, counting each point or spot light as a cube.
 int mapSizeForSteps(const Quality& q, const std::vector<Light>& lights) {
-  std::uint64_t faces = 0;
-  for (const Light& light : lights) faces += light.type == LightType::Directional ? 1 : 6;
-  const double texelBytes = double(std::max<std::uint64_t>(faces, 1)) * double(mapTexelBytes(q.map, q.coefficients) + 4);
+  const double texelBytes = double(std::max<std::uint64_t>(mapFaces(lights), 1)) * double(mapTexelBytes(q.map, q.coefficients) + 4);
   const int fits = int(std::sqrt(double(Limits::kMaxMapBytes / 4) / texelBytes));
   const int lookups = (q.viewSteps + q.samplesPerLookup - 1) / q.samplesPerLookup;
   return std::max(q.mapSize, std::min({lookups, fits, Limits::kMaxMapSize}));

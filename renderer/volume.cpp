@@ -186,6 +186,13 @@ void checkFogGrid(const std::filesystem::path& file, const openvdb::GridBase& gr
                      "; only a zero background (a fog volume) can be rendered");
 }
 
+// f(grid as the FloatGrid or DoubleGrid it is), for a grid that isScalarFloat accepts.
+template <typename F>
+auto withScalarGrid(const openvdb::GridBase::Ptr& grid, F&& f) {
+  return grid->isType<openvdb::FloatGrid>() ? f(*openvdb::gridPtrCast<openvdb::FloatGrid>(grid))
+                                            : f(*openvdb::gridPtrCast<openvdb::DoubleGrid>(grid));
+}
+
 // The active box of a scalar float grid (empty when it has no active values).
 openvdb::CoordBBox activeBox(const openvdb::GridBase& grid) {
   return grid.isType<openvdb::FloatGrid>() ? static_cast<const openvdb::FloatGrid&>(grid).evalActiveVoxelBoundingBox()
@@ -424,12 +431,9 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     volume.dims = dims;
     volume.density = BrickGrid(dims);
     const std::uint64_t otherIndex = emitting ? BrickGrid::indexBytes(dims) : 0;
-    if (chosen->isType<openvdb::FloatGrid>())
-      volume.maxDensity = copyActive(file, *openvdb::gridPtrCast<openvdb::FloatGrid>(chosen), lo, volume.density,
-                                     volume.activeVoxels, volume.warnings, otherIndex, maxBytes);
-    else
-      volume.maxDensity = copyActive(file, *openvdb::gridPtrCast<openvdb::DoubleGrid>(chosen), lo, volume.density,
-                                     volume.activeVoxels, volume.warnings, otherIndex, maxBytes);
+    volume.maxDensity = withScalarGrid(chosen, [&](const auto& grid) {
+      return copyActive(file, grid, lo, volume.density, volume.activeVoxels, volume.warnings, otherIndex, maxBytes);
+    });
     if (emitting) {
       volume.emission = BrickGrid(dims);
       std::uint64_t ignored = 0;
@@ -440,19 +444,15 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
         lattice.indexMin = glm::ivec3(ownLo.x(), ownLo.y(), ownLo.z());
         lattice.worldFromIndex = worldFromIndexOf(*emitting);
         lattice.values = BrickGrid(glm::ivec3(own.dim().x() + 2, own.dim().y() + 2, own.dim().z() + 2));
-        auto copy = [&](const auto& grid) {
-          copyActive(file, grid, ownLo, lattice.values, ignored, volume.warnings, volume.bytes(), maxBytes);
-        };
-        emitting->isType<openvdb::FloatGrid>() ? copy(*openvdb::gridPtrCast<openvdb::FloatGrid>(emitting))
-                                               : copy(*openvdb::gridPtrCast<openvdb::DoubleGrid>(emitting));
+        withScalarGrid(emitting, [&](const auto& grid) {
+          return copyActive(file, grid, ownLo, lattice.values, ignored, volume.warnings, volume.bytes(), maxBytes);
+        });
       }
       const std::uint64_t otherBytes = volume.bytes();
-      auto fill = [&](const auto& grid) {
+      volume.maxEmission = withScalarGrid(emitting, [&](const auto& grid) {
         return sameLattice ? copyActive(file, grid, lo, volume.emission, ignored, volume.warnings, otherBytes, maxBytes)
                            : resample(file, grid, volume.worldFromIndex, lo, volume.emission, otherBytes, maxBytes);
-      };
-      volume.maxEmission = emitting->isType<openvdb::FloatGrid>() ? fill(*openvdb::gridPtrCast<openvdb::FloatGrid>(emitting))
-                                                                  : fill(*openvdb::gridPtrCast<openvdb::DoubleGrid>(emitting));
+      });
     }
     auto [worldLo, worldHi] = volume.worldBounds();
     volume.frameOrigin = 0.5 * (worldLo + worldHi);

@@ -87,10 +87,19 @@ GpuVolume Renderer::upload(const Volume& volume) const {
                 "its box of " + dimsText(volume.dims) + " voxels has " + std::to_string(blockCount) +
                     " blocks of 8^3; this GPU's block table holds at most " + std::to_string(maxBuffer) +
                     " (a coarser level of detail has 8 times fewer)");
+  // Whether `grids` dense textures of `dims` voxels fit this GPU's 3D textures and the dense
+  // layout's budget.
+  auto fitsDense = [max3d](glm::ivec3 dims, std::uint64_t grids) {
+    return glm::all(glm::lessThanEqual(dims, glm::ivec3(max3d))) &&
+           std::uint64_t(dims.x) * dims.y * dims.z * sizeof(float) * grids <= kDenseLayoutMaxBytes;
+  };
   const bool emits = volume.emits();
-  const bool denseFits = glm::all(glm::lessThanEqual(volume.dims, glm::ivec3(max3d))) &&
-                         std::uint64_t(volume.dims.x) * volume.dims.y * volume.dims.z * sizeof(float) * (emits ? 2 : 1) <=
-                             kDenseLayoutMaxBytes;
+  // An emission grid on a lattice of its own gets a dense texture of its own, when one fits;
+  // the density's blocks then carry only where it glows.
+  const Volume::Lattice* lattice = emits && volume.emissionLattice ? &*volume.emissionLattice : nullptr;
+  if (lattice && !fitsDense(lattice->values.dims(), 1)) lattice = nullptr;
+  const bool emissionInBlocks = emits && !lattice;
+  const bool denseFits = fitsDense(volume.dims, emissionInBlocks ? 2 : 1);
   gpu.sparse = !gpu.empty && (tuning.layout == VolumeLayout::Sparse || (tuning.layout == VolumeLayout::Auto && !denseFits));
   if (!gpu.empty && !gpu.sparse && !denseFits && !glm::all(glm::lessThanEqual(volume.dims, glm::ivec3(max3d))))
     throw Error(ErrorCode::VolumeTooLarge, volume.file,
@@ -107,14 +116,6 @@ GpuVolume Renderer::upload(const Volume& volume) const {
           if (blockTouches(volume.density, {x, y, z}) || (emits && blockTouches(volume.emission, {x, y, z})))
             touched.push_back(std::uint32_t((std::size_t(z) * gpu.blocks.y + y) * gpu.blocks.x + x));
 
-    // An emission grid on a lattice of its own gets a dense texture of its own, when one fits;
-    // the density's blocks then carry only where it glows.
-    const Volume::Lattice* lattice = emits && volume.emissionLattice ? &*volume.emissionLattice : nullptr;
-    const glm::ivec3 latticeDims = lattice ? lattice->values.dims() : glm::ivec3(0);
-    if (lattice && !(glm::all(glm::lessThanEqual(latticeDims, glm::ivec3(max3d))) &&
-                     std::uint64_t(latticeDims.x) * latticeDims.y * latticeDims.z * sizeof(float) <= kDenseLayoutMaxBytes))
-      lattice = nullptr;
-    const bool emissionInBlocks = emits && !lattice;
     std::optional<BrickAtlas> atlas;
     if (gpu.sparse) atlas.emplace(touched.size(), emissionInBlocks, volume.file);
     std::vector<float> density(BrickAtlas::kBrickValues), emission(BrickAtlas::kBrickValues, 0.0f);
@@ -140,10 +141,10 @@ GpuVolume Renderer::upload(const Volume& volume) const {
       gpu.bytes = std::uint64_t(volume.dims.x) * volume.dims.y * volume.dims.z * sizeof(float) * (emissionInBlocks ? 2 : 1);
     }
     if (lattice) {
+      const glm::ivec3 latticeDims = lattice->values.dims();
       textures->emission = denseTexture(lattice->values);
       gpu.bytes += std::uint64_t(latticeDims.x) * latticeDims.y * latticeDims.z * sizeof(float);
       // density voxel -> density index -> world -> emission index -> emission voxel -> texture
-      gpu.emissionLattice = true;
       gpu.emissionTexFromVoxel = glm::scale(glm::dmat4(1.0), 1.0 / glm::dvec3(latticeDims)) *
                                  glm::translate(glm::dmat4(1.0), glm::dvec3(0.5) - glm::dvec3(lattice->indexMin)) *
                                  glm::inverse(lattice->worldFromIndex) * volume.worldFromIndex *

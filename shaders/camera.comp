@@ -291,10 +291,9 @@ void startRay(vec3 entry, vec3 dir) {
 float mapStandIn(int i, vec3 uvFace, float depth) {
   float tau = 0.01 * depth;
 #if defined(SLICES) && MAP_STAND_IN > 1
-  ivec3 size = textureSize(lightMaps, 0);
-  float u = clamp(depth / lights[i].map.w, 0.0, 1.0);
-  vec3 at = vec3(uvFace.xy, (uvFace.z * float(SLICES) + 0.5 + u * float(SLICES - 1)) / float(size.z));
+  vec3 at = sliceCoord(lightMaps, uvFace, clamp(depth / lights[i].map.w, 0.0, 1.0));
 #if MAP_STAND_IN == 2
+  ivec3 size = textureSize(lightMaps, 0);
   tau += texelFetch(lightMaps, ivec3(min(at * vec3(size), vec3(size - 1))), 0).r;
 #elif MAP_STAND_IN == 3
   tau += textureLod(lightMaps, at, 0.0).r;

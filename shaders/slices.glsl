@@ -12,6 +12,11 @@
 #ifdef SLICES
 const int KNOT_LAYERS = (WARP_SEGMENTS + 1) / 4;
 
+// Where the slices texture holds position u in [0, 1] of the slices of (uv, face).
+vec3 sliceCoord(sampler3D slices, vec3 uvFace, float u) {
+  return vec3(uvFace.xy, (uvFace.z * float(SLICES) + 0.5 + u * float(SLICES - 1)) / float(textureSize(slices, 0).z));
+}
+
 // Optical depth at depth s (world units along the texel's ray) from the slices map at (uv,
 // face), its knots read from `knotMap`.
 float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float s, float depthRange) {
@@ -27,8 +32,7 @@ float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float 
     if (l + 1 < KNOT_LAYERS) knots = next;
   }
   u /= float(WARP_SEGMENTS);
-  float z = (uvFace.z * float(SLICES) + 0.5 + u * float(SLICES - 1)) / float(textureSize(slices, 0).z);
-  float g = min(textureLod(slices, vec3(uvFace.xy, z), 0.0).r, 0.99);
+  float g = min(textureLod(slices, sliceCoord(slices, uvFace, u), 0.0).r, 0.99);
   float tau = tauOfLevel(g);
   if (u < 1.0) return tau;
   // Past Kend. A cut ray goes on at its last segment's slope (a view step across a dense skin

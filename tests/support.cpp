@@ -24,6 +24,14 @@ Gl& gl() {
 }  // namespace
 
 const Renderer& renderer() { return gl().renderer; }
+
+const Renderer& withLayout(VolumeLayout layout) {
+  renderer();  // the test binary's context first
+  static Renderer dense, sparse;
+  dense.tuning.layout = VolumeLayout::Dense;
+  sparse.tuning.layout = VolumeLayout::Sparse;
+  return layout == VolumeLayout::Dense ? dense : sparse;
+}
 const EglContext& context() { return gl().context; }
 
 std::filesystem::path dataDir() { return HAZE_TEST_DATA_DIR; }

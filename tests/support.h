@@ -16,6 +16,8 @@ namespace haze::test {
 
 const Renderer& renderer();
 const EglContext& context();
+// A renderer of the test binary's context that lays volumes out as `layout` says (Dense or Sparse).
+const Renderer& withLayout(VolumeLayout layout);
 
 std::filesystem::path dataDir();     // tests/data in the source tree
 std::filesystem::path outputDir();   // test-output/ in the build tree, for images written on failure

@@ -201,8 +201,7 @@ TEST_P(Reference, BothMethodsAtFinalMatchTheIndependentRendering) {
       saveImages(std::string("reference-") + c.name + "-" + methodName(method), image, &reference);
   }
   // The sparse layout too: its brick atlas, and the emission's own texture beside it.
-  static Renderer sparse;
-  sparse.tuning.layout = VolumeLayout::Sparse;
+  const Renderer& sparse = withLayout(VolumeLayout::Sparse);
   const Volume volume = loadVolume(fileOf(c), scene.grid, kDefaultMaxVolumeBytes, scene.emission ? scene.emission->grid : "");
   const GpuVolume gpu = sparse.upload(volume);
   ASSERT_TRUE(gpu.sparse);

@@ -16,14 +16,6 @@
 namespace haze::test {
 namespace {
 
-const Renderer& withLayout(VolumeLayout layout) {
-  renderer();  // the test binary's context first
-  static Renderer dense, sparse;
-  dense.tuning.layout = VolumeLayout::Dense;
-  sparse.tuning.layout = VolumeLayout::Sparse;
-  return layout == VolumeLayout::Dense ? dense : sparse;
-}
-
 // A fog grid of unit-density voxels at the given index coordinates, written with OpenVDB.
 std::filesystem::path scatteredVoxels(const std::string& name, const std::vector<openvdb::Coord>& voxels) {
   openvdb::initialize();
