@@ -14,6 +14,7 @@
 #include <mutex>
 
 #include "error.h"
+#include "half_grid.h"
 
 namespace haze {
 namespace {
@@ -25,7 +26,10 @@ namespace {
 
 void initializeOpenVdb() {
   static std::once_flag once;
-  std::call_once(once, [] { openvdb::initialize(); });  // registers point grids too
+  std::call_once(once, [] {
+    openvdb::initialize();  // registers point grids too
+    if (!HalfGrid::isRegistered()) HalfGrid::registerGrid();
+  });
 }
 
 std::string className(const openvdb::GridBase& grid) {
@@ -33,7 +37,17 @@ std::string className(const openvdb::GridBase& grid) {
 }
 
 bool isScalarFloat(const openvdb::GridBase& grid) {
-  return grid.isType<openvdb::FloatGrid>() || grid.isType<openvdb::DoubleGrid>();
+  return grid.isType<openvdb::FloatGrid>() || grid.isType<openvdb::DoubleGrid>() || grid.isType<HalfGrid>();
+}
+
+// A half grid as the FloatGrid of the same values (exact: every half is a float), with its
+// transform and metadata (name, class); any other grid as it is.
+openvdb::GridBase::Ptr widened(const openvdb::GridBase::Ptr& grid) {
+  if (!grid->isType<HalfGrid>()) return grid;
+  auto out = openvdb::FloatGrid::create(std::make_shared<openvdb::FloatTree>(static_cast<const HalfGrid&>(*grid).tree()));
+  out->setTransform(grid->transform().copy());
+  out->insertMeta(*grid);
+  return out;
 }
 
 glm::dmat4 worldFromIndexOf(const openvdb::GridBase& grid) {
@@ -186,18 +200,14 @@ void checkFogGrid(const std::filesystem::path& file, const openvdb::GridBase& gr
                      "; only a zero background (a fog volume) can be rendered");
 }
 
-// f(grid as the FloatGrid or DoubleGrid it is), for a grid that isScalarFloat accepts.
+// f(grid as the FloatGrid or DoubleGrid it is), for a grid that isScalarFloat accepts and
+// `widened` has made no half grid.
 template <typename F>
 auto withScalarGrid(const openvdb::GridBase::Ptr& grid, F&& f) {
   return grid->isType<openvdb::FloatGrid>() ? f(*openvdb::gridPtrCast<openvdb::FloatGrid>(grid))
                                             : f(*openvdb::gridPtrCast<openvdb::DoubleGrid>(grid));
 }
 
-// The active box of a scalar float grid (empty when it has no active values).
-openvdb::CoordBBox activeBox(const openvdb::GridBase& grid) {
-  return grid.isType<openvdb::FloatGrid>() ? static_cast<const openvdb::FloatGrid&>(grid).evalActiveVoxelBoundingBox()
-                                           : static_cast<const openvdb::DoubleGrid&>(grid).evalActiveVoxelBoundingBox();
-}
 
 }  // namespace
 
@@ -348,7 +358,7 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
   Volume volume;
   volume.file = file.string();
   for (const auto& grid : *grids)
-    volume.grids.push_back({grid->getName(), grid->valueType(), className(*grid), grid->activeVoxelCount()});
+    volume.grids.push_back({grid->getName(), grid->valueType(), className(*grid), grid->activeVoxelCount(), isScalarFloat(*grid)});
 
   // Grid choice: the named grid, else "density", else the first scalar float fog grid.
   openvdb::GridBase::Ptr chosen;
@@ -375,6 +385,7 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     refuse(file, grids->empty() ? "holds no grids" : "has no scalar float grid to render");
   }
 
+  chosen = widened(chosen);
   volume.gridName = chosen->getName();
   checkFogGrid(file, *chosen);
   volume.worldFromIndex = worldFromIndexOf(*chosen);
@@ -393,13 +404,14 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
                   file.string() + " has no grid named '" + emissionGrid + "' for emission (scalar grids: " +
                       (names.empty() ? "none" : names) + ")");
     }
+    emitting = widened(emitting);
     checkFogGrid(file, *emitting);
     volume.emissionGrid = emitting->getName();
   }
 
   // The block: the union of both grids' active boxes in the density's index space (the
   // emission box's corners carried through both transforms), plus one voxel of background.
-  openvdb::CoordBBox bbox = activeBox(*chosen);
+  openvdb::CoordBBox bbox = chosen->evalActiveVoxelBoundingBox();
   glm::dmat4 emissionToDensity(1.0);
   bool sameLattice = true;
   if (emitting) {
@@ -407,7 +419,7 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     emissionToDensity = glm::inverse(volume.worldFromIndex) * emissionWorld;
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) sameLattice = sameLattice && std::abs(emissionToDensity[c][r] - glm::dmat4(1.0)[c][r]) < 1e-9;
-    openvdb::CoordBBox box = activeBox(*emitting);
+    openvdb::CoordBBox box = emitting->evalActiveVoxelBoundingBox();
     if (!box.empty())
       for (int i = 0; i < 8; ++i) {
         glm::dvec3 corner((i & 1) ? box.max().x() + 1 : box.min().x() - 1, (i & 2) ? box.max().y() + 1 : box.min().y() - 1,
@@ -437,7 +449,7 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     if (emitting) {
       volume.emission = BrickGrid(dims);
       std::uint64_t ignored = 0;
-      const openvdb::CoordBBox own = activeBox(*emitting);
+      const openvdb::CoordBBox own = emitting->evalActiveVoxelBoundingBox();
       if (!sameLattice && !own.empty()) {
         Volume::Lattice& lattice = volume.emissionLattice.emplace();
         const openvdb::Coord ownLo = own.min().offsetBy(-1);

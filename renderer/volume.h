@@ -69,6 +69,7 @@ struct GridInfo {
   std::string type;   // OpenVDB value type, e.g. "float"
   std::string gridClass;
   std::uint64_t activeVoxels = 0;
+  bool scalar = false;  // float, double or half values: what a density or emission grid holds
 };
 
 // Voxel u of `density` (u = index - indexMin, in [0, dims)) holds the value at index

@@ -21,7 +21,7 @@ nlohmann::json describeVolume(const std::filesystem::path& file) {
   nlohmann::json emissionGrids = nlohmann::json::array();  // what `emission.grid` may name
   for (const GridInfo& g : volume.grids) {
     grids.push_back({{"name", g.name}, {"type", g.type}, {"class", g.gridClass}, {"active_voxels", g.activeVoxels}});
-    if ((g.type == "float" || g.type == "double") && g.gridClass != "level set") emissionGrids.push_back(g.name);
+    if (g.scalar && g.gridClass != "level set") emissionGrids.push_back(g.name);
   }
   nlohmann::json bounds = nullptr;
   if (!volume.empty()) {

@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <memory>
 
+#include "half_grid.h"
+
 namespace haze::test {
 namespace {
 
@@ -86,7 +88,14 @@ std::filesystem::path writeVdb(const std::string& fileName, const std::vector<Gr
         for (int y = spec.min.y; y <= spec.max.y; ++y)
           for (int x = spec.min.x; x <= spec.max.x; ++x) accessor.setValue({x, y, z}, spec.value({x, y, z}));
     }
-    grids.push_back(grid);
+    if (spec.half) {
+      auto half = HalfGrid::create(std::make_shared<HalfGrid::TreeType>(grid->tree()));
+      half->setTransform(grid->transform().copy());
+      half->insertMeta(*grid);
+      grids.push_back(half);
+    } else {
+      grids.push_back(grid);
+    }
   }
   std::filesystem::path path = tempDir() / fileName;
   openvdb::io::File(path.string()).write(grids);

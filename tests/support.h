@@ -30,6 +30,7 @@ struct GridSpec {
   glm::dmat4 worldFromIndex{1.0};
   bool asTiles = false;                // fill with active tiles (8^3 aligned) instead of voxels
   bool levelSet = false;
+  bool half = false;                   // write a HalfGrid (16-bit values, OpenVDB 11's type)
 };
 // Writes the grids to a .vdb file and returns its path.
 std::filesystem::path writeVdb(const std::string& fileName, const std::vector<GridSpec>& grids);

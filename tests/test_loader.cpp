@@ -147,6 +147,31 @@ TEST(Loader, NegativeValuesAndNaNCountAsZero) {
   EXPECT_EQ(std::count_if(nanVoxels.begin(), nanVoxels.end(), [](float d) { return !std::isfinite(d); }), 0);
 }
 
+// SPEC §1's half grids: OpenVDB 11's HalfGrid (type "Tree_half_5_4_3") reads as the same values
+// in float, chosen like any scalar grid, and renders as the float grid does.
+TEST(Loader, HalfGridsReadAsTheirFloatValues) {
+  GridSpec spec;
+  spec.name = "smoke";  // no grid named density: the first scalar grid is taken
+  spec.max = glm::ivec3(11, 7, 5);
+  spec.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(0.1, 0.15, 0.2));
+  spec.value = [](glm::ivec3 i) { return float(i.x * 3 + i.y - i.z * 2) / 16.0f; };  // exact in half, some negative
+  const auto floats = writeVdb("float.vdb", {spec});
+  spec.half = true;
+  const auto halves = writeVdb("half.vdb", {spec});
+  Volume a = loadVolume(floats), b = loadVolume(halves);
+  ASSERT_EQ(b.grids.size(), 1u);
+  EXPECT_EQ(b.grids[0].type, "half");
+  EXPECT_TRUE(b.grids[0].scalar);
+  EXPECT_EQ(b.gridName, "smoke");
+  EXPECT_EQ(a.dims, b.dims);
+  EXPECT_EQ(a.density.dense(), b.density.dense());
+  EXPECT_EQ(b.maxDensity, 40.0f / 16.0f);
+  Scene scene;
+  scene.output.width = 32;
+  scene.output.height = 32;
+  EXPECT_EQ(renderFile(floats, scene).rgba, renderFile(halves, scene).rgba);
+}
+
 TEST(Loader, RotationAndNonUniformScaleAreHonoured) {
   GridSpec spec;
   spec.max = glm::ivec3(9);
