@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <mutex>
 
 #include "error.h"
@@ -138,7 +139,10 @@ float copyActive(const std::filesystem::path& file, const GridT& grid, openvdb::
 
 // Samples `grid` trilinearly through its own transform at every voxel of `out` (voxel 0 at
 // index `lo` of the transform worldFromIndex) that its active values reach; returns the largest
-// value. Only the boxes around the grid's leaves and tiles are visited.
+// value. Only the boxes around the grid's leaves and tiles are visited. Within the reach of a
+// leaf or tile that holds a positive value, a voxel that samples 0 still gets the smallest
+// float: a grid much finer than `out` can glow between out's voxels, and every block the glow
+// reaches must stay marked for the empty-space skip.
 template <typename GridT>
 float resample(const std::filesystem::path& file, const GridT& grid, const glm::dmat4& worldFromIndex,
                openvdb::Coord lo, BrickGrid& out, std::uint64_t otherBytes, std::uint64_t budget) {
@@ -146,7 +150,7 @@ float resample(const std::filesystem::path& file, const GridT& grid, const glm::
   openvdb::tools::GridSampler<decltype(accessor), openvdb::tools::BoxSampler> sampler(accessor, grid.transform());
   const glm::dmat4 toOut = glm::inverse(worldFromIndex) * worldFromIndexOf(grid);
   float maxValue = 0;
-  auto visit = [&](const openvdb::CoordBBox& box) {
+  auto visit = [&](const openvdb::CoordBBox& box, bool glows) {
     glm::dvec3 qLo(INFINITY), qHi(-INFINITY);
     for (int i = 0; i < 8; ++i) {  // the trilinear support: one voxel more on every side
       glm::dvec3 corner((i & 1) ? box.max().x() + 1 : box.min().x() - 1, (i & 2) ? box.max().y() + 1 : box.min().y() - 1,
@@ -164,18 +168,24 @@ float resample(const std::filesystem::path& file, const GridT& grid, const glm::
           glm::dvec3 world(worldFromIndex * glm::dvec4(lo.x() + x, lo.y() + y, lo.z() + z, 1.0));
           double value = static_cast<double>(sampler.wsSample(openvdb::Vec3d(world.x, world.y, world.z)));
           float v = std::isfinite(value) ? static_cast<float>(std::max(0.0, value)) : 0.0f;
+          if (v == 0 && glows) v = std::numeric_limits<float>::min();
           if (v == 0) continue;
           out.ref({x, y, z}) = v;
           maxValue = std::max(maxValue, v);
         }
     checkBytes(file, grid.getName(), out.bytes() + otherBytes, budget);
   };
-  for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) visit(leaf->getNodeBoundingBox());
+  auto positive = [](double value) { return std::isfinite(value) && value > 0; };
+  for (auto leaf = grid.tree().cbeginLeaf(); leaf; ++leaf) {
+    bool glows = false;
+    for (auto it = leaf->cbeginValueOn(); it && !glows; ++it) glows = positive(static_cast<double>(*it));
+    visit(leaf->getNodeBoundingBox(), glows);
+  }
   for (auto tile = grid.tree().cbeginValueOn(); tile; ++tile)
     if (!tile.isVoxelValue()) {
       openvdb::CoordBBox box;
       tile.getBoundingBox(box);
-      visit(box);
+      visit(box, positive(static_cast<double>(*tile)));
     }
   return maxValue;
 }

@@ -254,5 +254,35 @@ TEST(Loader, EmissionGridSharesTheDensityBlock) {
   EXPECT_NEAR(v.emission.at(inside), 5.0f, 1e-5);
 }
 
+// An emission grid far finer than the density glows between the density's voxels: sampled at
+// their centres alone, most of its hot voxels would vanish, and the empty-space skip would jump
+// the blocks they light. The voxels around each hot one stay marked instead.
+TEST(Loader, EmissionFarFinerThanTheDensityKeepsItsBlocksMarked) {
+  GridSpec density, glints;
+  density.max = glm::ivec3(7);
+  density.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(0.1));
+  glints.name = "glints";
+  glints.max = glm::ivec3(159);  // voxels of 0.01, over twice the density's box
+  glints.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(0.01));
+  auto hot = [](glm::ivec3 i) { return i.x % 23 == 5 && i.y % 19 == 7 && i.z % 17 == 4; };
+  glints.value = [hot](glm::ivec3 i) { return hot(i) ? 50.0f : 0.0f; };
+  Volume v = loadVolume(writeVdb("glints.vdb", {density, glints}), "", kDefaultMaxVolumeBytes, "glints");
+  ASSERT_TRUE(v.emissionLattice);
+  int glintsSeen = 0;
+  for (int z = 0; z <= 159; ++z)
+    for (int y = 0; y <= 159; ++y)
+      for (int x = 0; x <= 159; ++x) {
+        if (!hot({x, y, z})) continue;
+        ++glintsSeen;
+        // Its centre in the density's voxels, and the eight around it that a sample there reads.
+        const glm::dvec3 q = glm::dvec3(x, y, z) * 0.1 - glm::dvec3(v.indexMin);
+        for (int c = 0; c < 8; ++c) {
+          const glm::ivec3 corner = glm::ivec3(glm::floor(q)) + glm::ivec3(c & 1, (c >> 1) & 1, c >> 2);
+          EXPECT_GT(v.emission.at(corner), 0.0f) << "glint at " << x << ", " << y << ", " << z;
+        }
+      }
+  EXPECT_GT(glintsSeen, 100);
+}
+
 }  // namespace
 }  // namespace haze::test
