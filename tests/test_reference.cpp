@@ -1,8 +1,9 @@
 // Both methods against an independent CPU rendering of SPEC §1 (reference.h), on a small
 // procedural cloud (a rotated, non-uniformly scaled grid with negative values) and five bundled
-// files, through every part of the model: suns, point and spot lights, the phase function, a
-// camera inside the medium, solids and their shadows, colour and blackbody emission from a grid
-// on a transform of its own, active tiles, the background and transparent output. Each method
+// files, through every part of the model: suns, point and spot lights, the phase function from
+// g = -0.8 to 0.9, a camera inside the medium and one far off, solids and their shadows, colour
+// and blackbody emission from a grid on a transform of its own, with and without lights, a
+// stiff medium, active tiles, the background and transparent output. Each method
 // is checked at `final`, in both volume layouts, and must come closer to the reference as its
 // steps grow.
 #include <cmath>
@@ -142,6 +143,33 @@ std::vector<Case> cases() {
           "medium": {"density_scale": 2, "anisotropy": -0.2},
           "solids": [{"type": "plane", "point": [0, -0.25, 0], "normal": [0.1, 1, 0.2], "albedo": [0.7, 0.7, 0.7]}],
           "background": [0.02, 0.02, 0.05])",
+       0.01},
+      {"looking-into-the-sun-g-0-9", "",
+       R"("camera": {"position": [0.3, 1.9, 0.6], "look_at": [0.1, -0.3, 0.1], "up": [0, 0, 1], "fov_y_deg": 50},
+          "lights": [{"type": "directional", "direction": [0.1, 1, 0.2], "intensity": 3}],
+          "medium": {"density_scale": 1, "anisotropy": 0.9})",
+       0.01},
+      {"back-scattering-point-light-outside", "",
+       kCloudCamera + R"("lights": [{"type": "point", "position": [0.7, 0.3, 1.0], "intensity": 0.5}],
+          "medium": {"density_scale": 2, "anisotropy": -0.8})",
+       0.01},
+      {"stiff-cloud-density-scale-300", "",
+       kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.4, -1, -0.3], "intensity": 3}],
+          "medium": {"density_scale": 300})",
+       0.01, false, 0.05},
+      {"far-camera-narrow-fov", "",
+       R"("camera": {"position": [300, 200, 800], "look_at": [0.1, -0.3, 0.1], "up": [0, 1, 0], "fov_y_deg": 0.15},
+          "lights": [{"type": "directional", "direction": [-0.4, -1, -0.3], "intensity": 3}],
+          "medium": {"density_scale": 2})",
+       0.01},
+      {"emission-without-lights", "",
+       kCloudCamera + R"("lights": [], "medium": {"density_scale": 1},
+          "emission": {"grid": "heat", "color": [1, 0.45, 0.12], "intensity": 4})",
+       0.01, true},
+      {"wide-spot-albedo-with-a-zero-channel", "",
+       kCloudCamera + R"("lights": [{"type": "spot", "position": [0.3, 0.9, 0.1], "direction": [0, -1, 0.1], "inner_deg": 60,
+                                     "outer_deg": 89, "color": [1, 0.2, 0], "intensity": 2}],
+          "medium": {"density_scale": 1.5, "albedo": [1, 0, 0.5]})",
        0.01},
       {"real-torus-under-a-sun", "Autodesk_arnold-usd_torus01.vdb",
        R"("lights": [{"type": "directional", "direction": [-1, -1, -0.5], "intensity": 3}],
