@@ -41,14 +41,11 @@ bool isScalarFloat(const openvdb::GridBase& grid) {
   return grid.isType<openvdb::FloatGrid>() || grid.isType<openvdb::DoubleGrid>() || grid.isType<HalfGrid>();
 }
 
-// A half grid as the FloatGrid of the same values (exact: every half is a float), with its
-// transform and metadata (name, class); any other grid as it is.
+// A half grid as the FloatGrid of the same values (exact: every half is a float); any other
+// grid as it is.
 openvdb::GridBase::Ptr widened(const openvdb::GridBase::Ptr& grid) {
   if (!grid->isType<HalfGrid>()) return grid;
-  auto out = openvdb::FloatGrid::create(std::make_shared<openvdb::FloatTree>(static_cast<const HalfGrid&>(*grid).tree()));
-  out->setTransform(grid->transform().copy());
-  out->insertMeta(*grid);
-  return out;
+  return convertGrid<openvdb::FloatGrid>(static_cast<const HalfGrid&>(*grid));
 }
 
 glm::dmat4 worldFromIndexOf(const openvdb::GridBase& grid) {
@@ -217,7 +214,6 @@ auto withScalarGrid(const openvdb::GridBase::Ptr& grid, F&& f) {
   return grid->isType<openvdb::FloatGrid>() ? f(*openvdb::gridPtrCast<openvdb::FloatGrid>(grid))
                                             : f(*openvdb::gridPtrCast<openvdb::DoubleGrid>(grid));
 }
-
 
 }  // namespace
 

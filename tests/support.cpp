@@ -88,14 +88,7 @@ std::filesystem::path writeVdb(const std::string& fileName, const std::vector<Gr
         for (int y = spec.min.y; y <= spec.max.y; ++y)
           for (int x = spec.min.x; x <= spec.max.x; ++x) accessor.setValue({x, y, z}, spec.value({x, y, z}));
     }
-    if (spec.half) {
-      auto half = HalfGrid::create(std::make_shared<HalfGrid::TreeType>(grid->tree()));
-      half->setTransform(grid->transform().copy());
-      half->insertMeta(*grid);
-      grids.push_back(half);
-    } else {
-      grids.push_back(grid);
-    }
+    grids.push_back(spec.half ? openvdb::GridBase::Ptr(convertGrid<HalfGrid>(*grid)) : grid);
   }
   std::filesystem::path path = tempDir() / fileName;
   openvdb::io::File(path.string()).write(grids);
