@@ -32,7 +32,7 @@ void stackInto(Texture& stacked, const std::vector<const Texture*>& parts, GLenu
   for (const Texture* part : parts) total += depths.emplace_back(level0(*part, GL_TEXTURE_DEPTH));
   GLint maxLayers = 0;
   glGetIntegerv(target == GL_TEXTURE_3D ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
-  if (total > maxLayers) throw tooManyMapLayers(total, maxLayers);  // checkMapsFit refuses it sooner
+  if (total > maxLayers) throw tooManyMapLayers(total, maxLayers);  // fitMaps refuses it sooner
   GLint stackedTarget = 0;
   if (stacked) glGetTextureParameteriv(stacked.name(), GL_TEXTURE_TARGET, &stackedTarget);
   const bool fits = stacked && GLenum(stackedTarget) == target && level0(stacked, GL_TEXTURE_WIDTH) == width &&

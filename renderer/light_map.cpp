@@ -302,28 +302,31 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
   map.bytes = std::uint64_t(size) * size * faces * mapTexelBytes(map.kind, map.coefficientCount);
 }
 
-void Renderer::checkMapsFit(const GpuVolume& volume, const Scene& scene) const {
+void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   if (scene.method != Method::Afm) return;
   const MapKind kind = scene.quality.map;
-  const long perFace = mapLayersPerFace(kind, scene.quality.coefficients);
-  const std::uint64_t size = std::uint64_t(scene.quality.mapSize);
-  const std::uint64_t texelBytes = mapTexelBytes(kind, scene.quality.coefficients) + (scene.solids.empty() ? 0 : 4);
-  long total = 0;
-  std::uint64_t bytes = 0;
+  long faces = 0;
   for (const Light& light : scene.lights) {
     LightGpu g = lightBasics(light, volume);
     fitProjection(g, light, volume, scene);
-    total += long(g.params.y) * perFace;
-    bytes += std::uint64_t(g.params.y) * size * size * texelBytes;
+    faces += long(g.params.y);
   }
+  GLint most = 0;
+  glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
+  // Slices whose count the scene left to the renderer give way to the layers: as many as fit.
+  int& slices = scene.quality.coefficients;
+  if (kind == MapKind::Slices && !scene.quality.coefficientsGiven)
+    while (slices > Limits::kMinCoefficients && (faces * slices > most || !validSliceCount(slices))) slices -= 4;
+  const long total = faces * mapLayersPerFace(kind, scene.quality.coefficients);
+  const std::uint64_t size = std::uint64_t(scene.quality.mapSize);
+  const std::uint64_t texelBytes = mapTexelBytes(kind, scene.quality.coefficients) + (scene.solids.empty() ? 0 : 4);
+  const std::uint64_t bytes = std::uint64_t(faces) * size * size * texelBytes;
   if (bytes > Limits::kMaxMapBytes)
     throw Error(ErrorCode::InvalidScene, "quality.map_size",
                 "the light maps would take " + std::to_string(bytes >> 20) + " MiB, more than the " +
                     std::to_string(Limits::kMaxMapBytes >> 20) +
                     " MiB limit (a point or spot light inside or around the volume has a cube map of 6 faces): "
                     "lower quality.map_size or quality.coefficients, or use fewer such lights");
-  GLint most = 0;
-  glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
   if (total > most) throw tooManyMapLayers(total, most);
 }
 

@@ -113,9 +113,10 @@ void Renderer::clearErrors() const {
   }
 }
 
-Image Renderer::renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times,
+Image Renderer::renderScene(const GpuVolume& volume, const Scene& requested, PassTimes& times,
                             const std::vector<const GpuVolume*>& mapVolumes) const {
-  checkMapsFit(volume, scene);
+  Scene scene = requested;
+  fitMaps(volume, scene);
   std::vector<LightMap> maps;
   std::vector<const LightMap*> pointers;
   if (scene.method == Method::Afm) {

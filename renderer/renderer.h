@@ -173,10 +173,12 @@ class Renderer {
   // mapVolumes[i] when given: another level of detail of the same volume (level_of_detail.h).
   Image renderScene(const GpuVolume& volume, const Scene& scene, PassTimes& times,
                     const std::vector<const GpuVolume*>& mapVolumes = {}) const;
-  // Throws Error(InvalidScene, "lights") when the scene's maps cannot all be bound in one
-  // render on this GPU (the camera pass stacks every light's map layers in one texture), so a
-  // caller can refuse before building any map.
-  void checkMapsFit(const GpuVolume& volume, const Scene& scene) const;
+  // Fits the scene's maps to one render on this GPU, whose camera pass stacks every light's map
+  // layers in one texture: a slices map whose scene gave no `coefficients` takes as many slices
+  // as fit (never more than it asked); otherwise throws Error(InvalidScene, "lights") for too
+  // many layers, or naming quality.map_size for too many bytes, so a caller can refuse before
+  // building any map.
+  void fitMaps(const GpuVolume& volume, Scene& scene) const;
   // After a call that threw: drops the GL errors it left, so the next call starts clean.
   void clearErrors() const;
 

@@ -210,19 +210,15 @@ std::uint64_t mapFaces(const std::vector<Light>& lights) {
 }
 
 // The slices a slices map of a scene that gives no `coefficients` stores: at least one for
-// every 8 light steps, so that more light steps converge along the ray too; a count S whose
-// S - 1 is a multiple of the 7 warp segments (slices on the knots: docs/RENDERING.md) gives way
-// to the next one up. Never below the preset's, and within what one render's slices may take
-// on llvmpipe (kSliceLayers in one 3D texture, a cube map six faces of them).
-constexpr int kSliceLayers = 2048;
-int slicesForSteps(const Quality& q, const std::vector<Light>& lights) {
+// every 8 light steps, so that more light steps converge along the ray too, at most
+// kMaxCoefficients. Never below the preset's; the renderer lowers it where the scene's maps
+// would not fit one render's slice layers (Renderer::fitMaps).
+int slicesForSteps(const Quality& q) {
   if (q.map != MapKind::Slices) return q.coefficients;
-  const int faces = int(mapFaces(lights));
-  auto valid = [](int s) { return (s - 1) % kWarpSegments != 0; };
-  int most = std::min(Limits::kMaxCoefficients, kSliceLayers / std::max(faces, 1) / 4 * 4);
-  while (most > q.coefficients && !valid(most)) most -= 4;
+  int most = Limits::kMaxCoefficients;
+  while (!validSliceCount(most)) most -= 4;
   int wanted = (q.lightSteps / 8 + 3) / 4 * 4;
-  while (!valid(wanted)) wanted += 4;
+  while (!validSliceCount(wanted)) wanted += 4;
   return std::max(q.coefficients, std::min(wanted, most));
 }
 
@@ -257,7 +253,8 @@ Quality readQuality(const json& value, const std::vector<Light>& lights) {
   } else {
     q.lod = r.integer("lod", q.lod, 0, Quality::kMaxLevel);
   }
-  if (!r.has("coefficients")) q.coefficients = slicesForSteps(q, lights);
+  q.coefficientsGiven = r.has("coefficients");
+  if (!q.coefficientsGiven) q.coefficients = slicesForSteps(q);
   if (!r.has("map_size")) q.mapSize = mapSizeForSteps(q, lights);
   r.finish();
   return q;

@@ -71,6 +71,10 @@ constexpr MapKind kMapKinds[] = {MapKind::Levels, MapKind::Slices, MapKind::Dct}
 constexpr int kWarpSegments = 7;
 constexpr int kKnotLayers = (kWarpSegments + 1) / 4;
 static_assert((kWarpSegments + 1) % 4 == 0, "the knots K_0 .. K_W fill whole RGBA layers");
+// A count of slices that the slices map takes when it chooses its own: a multiple of 4 whose
+// S - 1 is no multiple of the warp segments, which would put slices on the knots
+// (docs/RENDERING.md, "Slices": 64 measured 0.98% where 60 measured 0.75%).
+constexpr bool validSliceCount(int s) { return s % 4 == 0 && (s - 1) % kWarpSegments != 0; }
 
 // Values come from qualityPreset, the one table of presets.
 struct Quality {
@@ -90,6 +94,9 @@ struct Quality {
   // steps, its optical depth linear between reads (shaders/camera.comp, SUBSTEPS); dual
   // marches toward the light at every view sample.
   int samplesPerLookup = 1;
+  // The scene named `coefficients`: a count that does not fit one render is refused, not
+  // lowered (Renderer::fitMaps).
+  bool coefficientsGiven = false;
 };
 
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.

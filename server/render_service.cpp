@@ -152,7 +152,7 @@ RenderResult RenderService::render(const Scene& requested) {
   result.level = resident.plan.view;
   std::vector<const LightMap*> maps;
   result.afmCacheHit = true;
-  renderer_->checkMapsFit(volume, scene);
+  renderer_->fitMaps(volume, scene);
   if (scene.method == Method::Afm) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
       // A map depends on its level's voxels.

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iostream>
 
+#include "error.h"
 #include "support.h"
 
 namespace haze::test {
@@ -153,6 +154,44 @@ TEST(Lights, SeveralLightsRenderAsTheSumOfEachAlone) {
     PassTimes times;
     EXPECT_LT(relativeRmse(renderer().renderScene(gpu, scene, times), sumOfEachLightAlone(gpu, scene)), 1e-4)
         << methodName(method);
+  }
+}
+
+// All lights' slices share one 3D texture (2048 layers on llvmpipe), a point light inside the
+// volume six faces of it. Eight of them at `final` (60 slices, 2880 layers) render with as many
+// slices as fit: 2048 / 48 faces is 42, so 40, a multiple of 4; the preset's count named by the
+// scene is refused instead, naming `lights`.
+TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
+  Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
+  GpuVolume gpu = renderer().upload(volume);
+  auto [lo, hi] = volume.worldBounds();
+  std::string lights;
+  for (int i = 0; i < Limits::kMaxLights; ++i) {
+    const glm::dvec3 p = lo + (hi - lo) * glm::dvec3(0.2 + 0.08 * i, 0.5, 0.4 + 0.03 * i);
+    lights += std::string(i ? ", " : "") + R"({"type": "point", "intensity": 0.5, "position": [)" + std::to_string(p.x) +
+              ", " + std::to_string(p.y) + ", " + std::to_string(p.z) + "]}";
+  }
+  auto scene = [&](const std::string& quality) {
+    return parseSceneText(R"({"volume": "t", "lights": [)" + lights + R"(], "quality": )" + quality +
+                          R"(, "output": {"width": 32, "height": 24}})");
+  };
+  Scene fitted = scene(R"({"preset": "final", "map_size": 32})");
+  ASSERT_EQ(fitted.quality.coefficients, qualityPreset("final").coefficients);
+  renderer().fitMaps(gpu, fitted);
+  EXPECT_EQ(fitted.quality.coefficients, 40);
+  PassTimes times;
+  const Image image = renderer().renderScene(gpu, scene(R"({"preset": "final", "map_size": 32})"), times);
+  EXPECT_EQ(invalidPixels(image), 0);
+  double sum = 0;
+  for (std::size_t p = 0; p < image.rgba.size(); p += 4) sum += image.rgba[p];
+  EXPECT_GT(sum, 0.0);
+
+  Scene named = scene(R"({"preset": "final", "map_size": 32, "coefficients": 60})");
+  try {
+    renderer().fitMaps(gpu, named);
+    ADD_FAILURE() << "60 slices on 48 faces must be refused";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.subject(), "lights") << e.what();
   }
 }
 

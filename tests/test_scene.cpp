@@ -85,8 +85,9 @@ TEST(Scene, MapSizeFollowsTheViewStepsUnlessGiven) {
 
 // A slices map whose scene gives no coefficients stores at least one slice for every 8 light
 // steps, so more light steps converge along the map's rays; the count skips those where S - 1
-// is a multiple of the 7 warp segments, stays within one render's 2048 slice layers, and is
-// never below its preset's. Given coefficients, and other maps, stay as given.
+// is a multiple of the 7 warp segments, and is never below its preset's (the renderer lowers
+// it to fit one render: Lights.SlicesLeftToThePresetFitEightCubeMaps). Given coefficients, and
+// other maps, stay as given.
 TEST(Scene, SlicesFollowTheLightStepsUnlessGiven) {
   auto slices = [](const std::string& quality, const std::string& lights = "") {
     return parseSceneText(R"({"volume": "a", )" + lights + R"("quality": )" + quality + "}").quality.coefficients;
@@ -101,11 +102,12 @@ TEST(Scene, SlicesFollowTheLightStepsUnlessGiven) {
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 4096})"), Limits::kMaxCoefficients);
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024, "coefficients": 16})"), 16);
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024, "map": "levels"})"), qualityPreset("draft").coefficients);
-  // Eight point lights: 48 cube faces share 2048 layers, 42 each, so 40.
-  std::string points = R"("lights": [)";
-  for (int i = 0; i < Limits::kMaxLights; ++i) points += std::string(i ? ", " : "") + R"({"type": "point", "position": [0, 0, 0]})";
-  points += "], ";
-  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 4096})", points), 40);
+  auto given = [](const std::string& quality) {
+    return parseSceneText(R"({"volume": "a", "quality": )" + quality + "}").quality.coefficientsGiven;
+  };
+  EXPECT_FALSE(given(R"("final")"));
+  EXPECT_FALSE(given(R"({"preset": "final", "light_steps": 1024})"));
+  EXPECT_TRUE(given(R"({"preset": "final", "coefficients": 60})"));
 }
 
 // A scene without "quality" renders at preview: the preset's values, not other defaults.

@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
     const haze::GpuVolume& gpuVolume = resident.at(plan.view);
     std::vector<const haze::GpuVolume*> mapVolumes;
     for (int level : plan.maps) mapVolumes.push_back(&resident.at(level));
+    renderer.fitMaps(gpuVolume, scene);  // before --stats reports the quality
     haze::Image image = renderer.renderScene(gpuVolume, scene, times, mapVolumes);
     haze::Stopwatch encodeClock;
     haze::writeFile(outPath, haze::encodeImage(image, scene.output));
