@@ -296,7 +296,7 @@ Output readOutput(const json& value) {
 Quality qualityPreset(const std::string& name, const std::string& field) {
   if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2, 1};
   if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4, 1};
-  if (name == "final") return {"final", 512, 60, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1};
+  if (name == "final") return {"final", 512, 100, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
 

@@ -158,9 +158,9 @@ TEST(Lights, SeveralLightsRenderAsTheSumOfEachAlone) {
 }
 
 // All lights' slices share one 3D texture (2048 layers on llvmpipe), a point light inside the
-// volume six faces of it. Eight of them at `final` (60 slices, 2880 layers) render with as many
-// slices as fit: 2048 / 48 faces is 42, so 40, a multiple of 4; the preset's count named by the
-// scene is refused instead, naming `lights`.
+// volume six faces of it. Eight of them at `final` (100 slices, 4800 layers) render with as many
+// slices as fit: 2048 / 48 faces is 42, so 40, a multiple of 4; a count named by the scene that
+// does not fit is refused instead, naming `lights`.
 TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
   GpuVolume gpu = renderer().upload(volume);
