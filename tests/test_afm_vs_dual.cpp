@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "error.h"
+#include "gl.h"
 #include "support.h"
 
 namespace haze::test {
@@ -157,10 +158,11 @@ TEST(Lights, SeveralLightsRenderAsTheSumOfEachAlone) {
   }
 }
 
-// All lights' slices share one 3D texture (2048 layers on llvmpipe), a point light inside the
-// volume six faces of it. Eight of them at `final` (100 slices, 4800 layers) render with as many
-// slices as fit: 2048 / 48 faces is 42, so 40, a multiple of 4; a count named by the scene that
-// does not fit is refused instead, naming `lights`.
+// All lights' slices share one 3D texture (GL_MAX_3D_TEXTURE_SIZE layers, 2048 on llvmpipe), a
+// point light inside the volume six faces of it. Eight of them at `final` (100 slices, 4800
+// layers) render with as many slices as fit, off the knots: on llvmpipe 2048 / 48 faces is 42,
+// so 40, a multiple of 4. A count named by the scene that does not fit is refused instead,
+// naming `lights`.
 TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
   GpuVolume gpu = renderer().upload(volume);
@@ -175,10 +177,21 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
     return parseSceneText(R"({"volume": "t", "lights": [)" + lights + R"(], "quality": )" + quality +
                           R"(, "output": {"width": 32, "height": 24}})");
   };
+  GLint layers = 0;
+  glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &layers);
+  const int faces = 6 * Limits::kMaxLights, asked = qualityPreset("final").coefficients;
   Scene fitted = scene(R"({"preset": "final", "map_size": 32})");
-  ASSERT_EQ(fitted.quality.coefficients, qualityPreset("final").coefficients);
+  ASSERT_EQ(fitted.quality.coefficients, asked);
   renderer().fitMaps(gpu, fitted);
-  EXPECT_EQ(fitted.quality.coefficients, 40);
+  const int slices = fitted.quality.coefficients;
+  EXPECT_LE(faces * slices, layers);
+  EXPECT_TRUE(validSliceCount(slices));
+  int next = slices + 4;  // the next count the map could take
+  while (!validSliceCount(next)) next += 4;
+  EXPECT_TRUE(next > asked || faces * next > layers) << "as many as fit";
+  if (layers == 2048) {
+    EXPECT_EQ(slices, 40);
+  }
   PassTimes times;
   const Image image = renderer().renderScene(gpu, scene(R"({"preset": "final", "map_size": 32})"), times);
   EXPECT_EQ(invalidPixels(image), 0);
@@ -186,10 +199,11 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   for (std::size_t p = 0; p < image.rgba.size(); p += 4) sum += image.rgba[p];
   EXPECT_GT(sum, 0.0);
 
-  Scene named = scene(R"({"preset": "final", "map_size": 32, "coefficients": 60})");
+  if (faces * Limits::kMaxCoefficients <= layers) return;  // every count fits this GPU
+  Scene named = scene(R"({"preset": "final", "map_size": 32, "coefficients": )" + std::to_string(Limits::kMaxCoefficients) + "}");
   try {
     renderer().fitMaps(gpu, named);
-    ADD_FAILURE() << "60 slices on 48 faces must be refused";
+    ADD_FAILURE() << "a named count over the layers must be refused";
   } catch (const Error& e) {
     EXPECT_EQ(e.subject(), "lights") << e.what();
   }
