@@ -168,21 +168,26 @@ float lightOpticalDepth(int i, vec3 x) {
   return mapCoord(lights[i], x, uvFace, s, texelWorld) ? mapOpticalDepth(i, uvFace, s) : 0.0;
 }
 
-// Visibility of light i through the solids: the shadow map inside its footprint, an exact
-// ray cast outside it. Surface points (normal != 0) look up a texel and a half off the surface.
+// Visibility of light i through the solids. The shadow map answers where it is sure: the four
+// texels around x agree, each solid depth clearly beyond x (lit) or clearly before it
+// (shadowed). Elsewhere (a shadow's edge, a lit surface, the map's border, outside the map) an
+// exact ray is cast, so the map's texels never blur or shift a shadow.
 float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
 #ifndef SOLIDS
   return 1.0;
 #else
-  LightData L = lights[i];
   vec3 uvFace;
   float s, texelWorld;
-  bool inMap = mapCoord(L, x, uvFace, s, texelWorld);
-  if (inMap && dot(normal, normal) > 0.0) inMap = mapCoord(L, x + normal * 1.5 * texelWorld, uvFace, s, texelWorld);
-  if (!inMap) return castShadowRay(x, normal, toLight, distance);
-  vec2 size = vec2(textureSize(shadowMaps, 0).xy);
-  float depth = texelFetch(shadowMaps, ivec3(min(uvFace.xy * size, size - 1.0), uvFace.z), 0).r;
-  return s <= depth + 2.0 * texelWorld ? 1.0 : 0.0;
+  if (mapCoord(lights[i], x, uvFace, s, texelWorld)) {
+    vec2 size = vec2(textureSize(shadowMaps, 0).xy), texelPos = uvFace.xy * size;
+    if (all(greaterThanEqual(texelPos, vec2(0.5))) && all(lessThanEqual(texelPos, size - 0.5))) {
+      vec4 depths = textureGather(shadowMaps, uvFace);
+      float margin = 2.0 * texelWorld;
+      if (all(greaterThan(depths, vec4(s + margin)))) return 1.0;
+      if (all(lessThan(depths, vec4(s - margin)))) return 0.0;
+    }
+  }
+  return castShadowRay(x, normal, toLight, distance);
 #endif
 }
 

@@ -112,7 +112,7 @@ std::vector<Case> cases() {
           "solids": [{"type": "plane", "point": [0, -0.75, 0], "normal": [0, 1, 0], "albedo": [0.6, 0.6, 0.5]},
                      {"type": "sphere", "center": [0.55, -0.45, 0.35], "radius": 0.22, "albedo": [0.8, 0.3, 0.3]},
                      {"type": "box", "min": [-0.75, -0.75, -0.3], "max": [-0.45, -0.2, 0.1], "albedo": [0.3, 0.7, 0.3]}])",
-       0.01},
+       0.001},  // shadows are exact in both methods: afm's map decides only where it is sure
       {"colour-emission-on-its-own-grid", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 1}], "medium": {"density_scale": 1},
           "emission": {"grid": "heat", "color": [1, 0.45, 0.12], "intensity": 4})",

@@ -53,8 +53,7 @@ std::filesystem::path checkerboard() {
 
 // Renders with both methods at the scene's quality and with dual at fine steps (the
 // reference), checks every pixel of each, and checks that afm is no further from the reference
-// than dual at the same quality is, give or take 3% relative RMSE: the draft map's own budget
-// (8 coefficients, 256 texels; its shadow map blurs solid shadow edges by a texel).
+// than dual at the same quality is, give or take 3% relative RMSE: the draft map's own budget.
 // Returns afm's relative RMSE against dual at the same quality: the difference the map makes.
 // `boundError` false: the case is too stiff for both methods at draft quality (issue 4's
 // stability work); only validity is checked and the errors are printed.
@@ -252,7 +251,7 @@ TEST(Stability, SolidsSpotLightsAndSeveralLights) {
   scene.camera = camera;
   scene.output.width = 96;
   scene.output.height = 54;
-  // The shadow map's texels blur shadow edges that dual traces exactly.
+  // The solids' shadow edges are exact in both methods (afm casts a ray where its shadow map is unsure).
   EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "solids"), 0.1);
 }
 
