@@ -251,8 +251,9 @@ TEST(Stability, SolidsSpotLightsAndSeveralLights) {
   scene.camera = camera;
   scene.output.width = 96;
   scene.output.height = 54;
-  // The solids' shadow edges are exact in both methods (afm casts a ray where its shadow map is unsure).
-  EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "solids"), 0.1);
+  // The solids' shadow edges are exact in both methods (afm casts a ray where its shadow map is
+  // unsure): 0.03% apart, where deciding by the nearest texel alone put them 2.1% apart.
+  EXPECT_LT(checkBoth(cube(16, 1.0 / 16), scene, "solids"), 0.003);
 }
 
 }  // namespace
