@@ -3,13 +3,20 @@
 // lookup's time goes (RenderTuning::mapLookup's stand-ins); then the cost of 1 to 8 suns (and
 // of 2 whose set changes every frame), what each leave-out saves at preview quality (the same
 // render with the part switched off), and the view march's steps against samples per light
-// lookup. Prints Markdown tables; docs/PERFORMANCE.md records its output.
+// lookup. Prints Markdown tables; docs/PERFORMANCE.md records its output. With --scene, only
+// the map sizes of that scene instead, at each preset: each size's map build and camera pass,
+// and its error.
 //   haze-bench [--volume FILE] [--runs N] [--width W --height H] [--reference-steps N]
 //              [--presets draft,preview,final] [--maps levels,slices,dct] [--presets-only]
+//   haze-bench --scene SCENE.json --map-sizes 64,128,... [--presets ...] [--runs N] [--reference-steps N]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
 #include <iostream>
 #include <iterator>
 #include <memory>
@@ -19,6 +26,7 @@
 
 #include "command_line.h"
 #include "egl_context.h"
+#include "error.h"
 #include "renderer.h"
 #include "timing.h"
 
@@ -47,6 +55,57 @@ Scene denseSmoke(int width, int height, int lights = 1) {
   return scene;
 }
 
+// The map sizes of `scene` (afm): per size, the median map build (every light's) and camera
+// pass, timed in turns, and the error against the converged dual reference.
+void mapSizeTable(const Renderer& renderer, const GpuVolume& gpu, Scene scene, const std::vector<int>& sizes, int runs,
+                  int referenceSteps) {
+  const bench::Reference reference = bench::convergedReference(renderer, gpu, scene, referenceSteps);
+  Scene fitted = scene;
+  renderer.fitMaps(gpu, fitted);
+  std::printf("reference: dual, %d light and view steps; its relative RMSE against %d steps: %.5f\n", referenceSteps,
+              2 * referenceSteps, reference.selfError);
+  std::printf("the scene's own map size: %d\n\n", fitted.quality.mapSize);
+  std::printf("| map_size | map build ms | x the first row's | camera ms | relative RMSE vs reference |\n"
+              "|---:|---:|---:|---:|---:|\n");
+  std::vector<Scene> scenes;
+  std::vector<std::vector<LightMap>> built(sizes.size());
+  std::vector<std::function<double()>> calls;
+  for (int size : sizes) {
+    Scene s = scene;
+    s.method = Method::Afm;
+    s.quality.mapSize = size;
+    s.quality.mapSizeGiven = true;
+    renderer.fitMaps(gpu, s);
+    scenes.push_back(s);
+  }
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    calls.push_back([&, i] {
+      double ms = 0;
+      built[i].clear();
+      for (int l = 0; l < int(scenes[i].lights.size()); ++l) {
+        PassTimes times;
+        built[i].push_back(renderer.buildLightMap(gpu, scenes[i], l, times));
+        ms += times.total();
+      }
+      return ms;
+    });
+    calls.push_back([&, i] {
+      std::vector<const LightMap*> maps;
+      for (const LightMap& m : built[i]) maps.push_back(&m);
+      return bench::passMs("camera", [&](PassTimes& t) { renderer.render(gpu, scenes[i], maps, t); });
+    });
+  }
+  const std::vector<double> ms = bench::timeInTurns(runs, calls);
+  for (std::size_t i = 0; i < sizes.size(); ++i) {
+    std::vector<const LightMap*> maps;
+    for (const LightMap& m : built[i]) maps.push_back(&m);
+    PassTimes ignored;
+    const double error = relativeRmse(renderer.render(gpu, scenes[i], maps, ignored), reference.image);
+    std::printf("| %d | %.1f | %.2f | %.1f | %.4f |\n", sizes[i], ms[2 * i], ms[2 * i] / ms[0], ms[2 * i + 1], error);
+    std::fflush(stdout);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -62,7 +121,7 @@ int main(int argc, char** argv) {
   options.value("--height", "H", "image height in pixels (default 360)", positive(height));
   options.value("--reference-steps", "N", "light and view steps of the dual reference (default 1024)",
                 positive(referenceSteps));
-  options.value("--presets", "LIST", "the quality presets of the first table (default draft,preview,final)",
+  options.value("--presets", "LIST", "the quality presets of the first table, or of --scene's tables\n(default draft,preview,final)",
                 [&presets](const std::string& v) { presets = bench::splitList(v); });
   options.value("--maps", "LIST", "the map representations of the first table (default levels,slices,dct)",
                 [&maps](const std::string& v) {
@@ -74,10 +133,37 @@ int main(int argc, char** argv) {
                   }
                 });
   options.flag("--presets-only", "the first table only: no light counts, no leave-outs", presetsOnly);
+  std::string sceneFile;
+  std::vector<int> mapSizes;
+  options.value("--scene", "SCENE.json", "only the map sizes of this scene at each preset (afm; its volume\nrelative to it)",
+                text(sceneFile));
+  options.value("--map-sizes", "LIST", "with --scene: the map sizes to measure, e.g. 128,256,512",
+                [&mapSizes](const std::string& v) {
+                  for (const std::string& item : bench::splitList(v)) mapSizes.push_back(std::stoi(item));
+                });
   if (std::optional<int> status = options.parseOrStatus(argc, argv)) return *status;
+  if (sceneFile.empty() != mapSizes.empty()) return options.fail("--scene and --map-sizes go together");
   try {
     EglContext context;
     Renderer renderer;
+    if (!sceneFile.empty()) {
+      std::ifstream in(sceneFile);
+      if (!in) throw Error(ErrorCode::NotFound, sceneFile, "cannot open the scene file");
+      std::stringstream text;
+      text << in.rdbuf();
+      Scene scene = parseSceneText(text.str());
+      std::filesystem::path volumePath = scene.volume;
+      if (volumePath.is_relative()) volumePath = std::filesystem::path(sceneFile).parent_path() / volumePath;
+      GpuVolume gpu = renderer.upload(loadVolume(volumePath, scene.grid));
+      std::printf("scene: %s, %dx%d pixels, median of %d runs\nGL: %s | %s\n", sceneFile.c_str(), scene.output.width,
+                  scene.output.height, runs, context.info().renderer.c_str(), context.info().version.c_str());
+      for (const std::string& preset : presets) {
+        scene.quality = qualityPreset(preset);
+        std::printf("\n%s:\n", preset.c_str());
+        mapSizeTable(renderer, gpu, scene, mapSizes, runs, referenceSteps);
+      }
+      return 0;
+    }
     Volume volume = loadVolume(file);
     GpuVolume gpu = renderer.upload(volume);
     Scene scene = denseSmoke(width, height);

@@ -65,7 +65,7 @@ std::vector<Config> configs() {
       if (parameter == "light_steps") q.lightSteps = v;
       if (parameter == "view_steps") q.viewSteps = v;
       if (parameter == "view_steps at 2 samples per lookup") q.viewSteps = v, q.samplesPerLookup = 2;
-      if (parameter == "map_size") q.mapSize = v;
+      if (parameter == "map_size") q.mapSize = v, q.mapSizeGiven = true;
       if (parameter == "levels coefficients") q.coefficients = v, q.map = MapKind::Levels;
       if (parameter == "dct coefficients") q.coefficients = v, q.map = MapKind::Dct;
       out.push_back({method, parameter, v, q});

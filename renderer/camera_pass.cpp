@@ -15,21 +15,26 @@ namespace {
 
 using namespace pass;
 
-// Copies the layers of `parts` (same size and format), one part after another, into `stacked`,
-// a 2D array (or 3D texture, as `target` says). Its storage is kept when it already has their
-// size and format: on llvmpipe allocating is most of the cost (131 of 134 ms for two `preview`
-// suns' slices; the copy into kept storage, 2 ms).
+// Copies the layers of `parts` (same format), one part after another, into `stacked`, a 2D
+// array (or 3D texture, as `target` says) as wide and high as the largest part: a smaller
+// part (a cube map's faces beside a sun's map, cubeFaceSize) fills the corner of its layers
+// from texel (0, 0), which the camera pass's lookups keep to (camera.comp, stackCoord). Its
+// storage is kept when it already has their size and format: on llvmpipe allocating is most of
+// the cost (131 of 134 ms for two `preview` suns' slices; the copy into kept storage, 2 ms).
 void stackInto(Texture& stacked, const std::vector<const Texture*>& parts, GLenum target = GL_TEXTURE_2D_ARRAY) {
   auto level0 = [](const Texture& t, GLenum parameter) {
     GLint value = 0;
     glGetTextureLevelParameteriv(t.name(), 0, parameter, &value);
     return value;
   };
-  const GLint width = level0(*parts[0], GL_TEXTURE_WIDTH), height = level0(*parts[0], GL_TEXTURE_HEIGHT);
   const GLint format = level0(*parts[0], GL_TEXTURE_INTERNAL_FORMAT);
-  GLint total = 0;
+  GLint width = 0, height = 0, total = 0;
   std::vector<GLint> depths;
-  for (const Texture* part : parts) total += depths.emplace_back(level0(*part, GL_TEXTURE_DEPTH));
+  for (const Texture* part : parts) {
+    width = std::max(width, level0(*part, GL_TEXTURE_WIDTH));
+    height = std::max(height, level0(*part, GL_TEXTURE_HEIGHT));
+    total += depths.emplace_back(level0(*part, GL_TEXTURE_DEPTH));
+  }
   GLint maxLayers = 0;
   glGetIntegerv(target == GL_TEXTURE_3D ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
   if (total > maxLayers) throw tooManyMapLayers(total, maxLayers);  // fitMaps refuses it sooner
@@ -50,8 +55,8 @@ void stackInto(Texture& stacked, const std::vector<const Texture*>& parts, GLenu
     }
   }
   for (std::size_t i = 0, layer = 0; i < parts.size(); layer += std::size_t(depths[i]), ++i)
-    glCopyImageSubData(parts[i]->name(), target, 0, 0, 0, 0, stacked.name(), target, 0, 0, 0, GLint(layer), width,
-                       height, depths[i]);
+    glCopyImageSubData(parts[i]->name(), target, 0, 0, 0, 0, stacked.name(), target, 0, 0, 0, GLint(layer),
+                       level0(*parts[i], GL_TEXTURE_WIDTH), level0(*parts[i], GL_TEXTURE_HEIGHT), depths[i]);
 }
 
 // The map textures the camera pass binds: one light's own, or every light's layers stacked in

@@ -102,7 +102,7 @@ void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, con
     g.params.w = float(tanHalf);
   }
   g.localFromLight = glm::inverse(g.lightFromLocal);
-  g.map.y = float(scene.quality.mapSize);
+  g.map.y = float(g.params.y == 6.0f ? cubeFaceSize(scene.quality) : scene.quality.mapSize);
 }
 
 }  // namespace
@@ -119,9 +119,9 @@ std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int in
     return std::string(b);
   };
   // Spot angles, colour and intensity are applied in the camera pass: not part of the map.
-  std::snprintf(buffer, sizeof buffer, "|light=%d|sigma=%.17g|map=%s,%d,%d,%d", int(l.type), scene.densityScale,
-                mapKindName(scene.quality.map), scene.quality.mapSize, scene.quality.coefficients,
-                scene.quality.lightSteps);
+  std::snprintf(buffer, sizeof buffer, "|light=%d|sigma=%.17g|map=%s,%d,%d,%d,%d", int(l.type), scene.densityScale,
+                mapKindName(scene.quality.map), scene.quality.mapSize, cubeFaceSize(scene.quality),
+                scene.quality.coefficients, scene.quality.lightSteps);
   key += buffer;
   key += l.type == LightType::Directional ? "|dir=" + v3(l.direction) : "|pos=" + v3(l.position);
   for (const Solid& s : scene.solids) {
@@ -243,7 +243,7 @@ MapReport analyseLightMap(const LightMap& map) {
 
 // Levels (shaders/light_march.comp): the march, then the fill of empty texels' knots.
 void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
-  const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
+  const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
   const int layers = faces * mapLayersPerFace(MapKind::Levels, scene.quality.coefficients);
   textures.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(textures.attenuation.name(), 1, GL_RGBA16, size, size, layers);
@@ -261,7 +261,7 @@ void Renderer::buildLevels(const GpuVolume& volume, const Scene& scene, LightMap
 // Slices (shaders/light_march.comp with SLICES): the same march, then the fill of empty
 // texels' ranges.
 void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
-  const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
+  const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
   const int slices = scene.quality.coefficients;
   textures.attenuation = createTexture(GL_TEXTURE_3D);
   glTextureStorage3D(textures.attenuation.name(), 1, GL_R16, size, size, faces * mapLayersPerFace(MapKind::Slices, slices));
@@ -282,7 +282,7 @@ void Renderer::buildSlices(const GpuVolume& volume, const Scene& scene, LightMap
 
 // The seed's DCT (shaders/light_map.comp) with tuning.map's variant.
 void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const {
-  const int size = scene.quality.mapSize, faces = int(map.projection.params.y);
+  const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
   const int layers = faces * mapLayersPerFace(MapKind::Dct, scene.quality.coefficients);
   textures.attenuation = createTexture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(textures.attenuation.name(), 1, GL_RGBA32F, size, size, layers);
@@ -306,10 +306,12 @@ void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   if (scene.method != Method::Afm) return;
   const MapKind kind = scene.quality.map;
   long faces = 0;
+  std::uint64_t size = 0;  // the largest face: the camera pass stacks every light's faces at it
   for (const Light& light : scene.lights) {
     LightGpu g = lightBasics(light, volume);
     fitProjection(g, light, volume, scene);
     faces += long(g.params.y);
+    size = std::max(size, std::uint64_t(g.map.y));
   }
   GLint most = 0;
   glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
@@ -318,7 +320,6 @@ void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   if (kind == MapKind::Slices && !scene.quality.coefficientsGiven)
     while (slices > Limits::kMinCoefficients && (faces * slices > most || !validSliceCount(slices))) slices -= 4;
   const long total = faces * mapLayersPerFace(kind, scene.quality.coefficients);
-  const std::uint64_t size = std::uint64_t(scene.quality.mapSize);
   const std::uint64_t texelBytes = mapTexelBytes(kind, scene.quality.coefficients) + (scene.solids.empty() ? 0 : 4);
   const std::uint64_t bytes = std::uint64_t(faces) * size * size * texelBytes;
   if (bytes > Limits::kMaxMapBytes)
@@ -341,8 +342,7 @@ LightMap Renderer::buildLightMap(const GpuVolume& volume, const Scene& scene, in
   map.basis = tuning.map.basis;
   map.projection.map.z = map.kind == MapKind::Dct && map.basis == MapBasis::Transmittance ? 1.0f : 0.0f;
 
-  const int size = scene.quality.mapSize;
-  const int faces = int(map.projection.params.y);
+  const int size = int(map.projection.map.y), faces = int(map.projection.params.y);
   Buffer lights;
   bindLights({map.projection}, lights);
   Buffer solids = solidsBuffer(scene, volume);

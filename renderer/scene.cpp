@@ -231,8 +231,7 @@ int slicesForSteps(const Quality& q) {
 int mapSizeForSteps(const Quality& q, const std::vector<Light>& lights) {
   const double texelBytes = double(std::max<std::uint64_t>(mapFaces(lights), 1)) * double(mapTexelBytes(q.map, q.coefficients) + 4);
   const int fits = int(std::sqrt(double(Limits::kMaxMapBytes / 4) / texelBytes));
-  const int lookups = (q.viewSteps + q.samplesPerLookup - 1) / q.samplesPerLookup;
-  return std::max(q.mapSize, std::min({lookups, fits, Limits::kMaxMapSize}));
+  return std::max(q.mapSize, std::min({lookupsPerDiagonal(q), fits, Limits::kMaxMapSize}));
 }
 
 Quality readQuality(const json& value, const std::vector<Light>& lights) {
@@ -254,8 +253,9 @@ Quality readQuality(const json& value, const std::vector<Light>& lights) {
     q.lod = r.integer("lod", q.lod, 0, Quality::kMaxLevel);
   }
   q.coefficientsGiven = r.has("coefficients");
+  q.mapSizeGiven = r.has("map_size");
   if (!q.coefficientsGiven) q.coefficients = slicesForSteps(q);
-  if (!r.has("map_size")) q.mapSize = mapSizeForSteps(q, lights);
+  if (!q.mapSizeGiven) q.mapSize = mapSizeForSteps(q, lights);
   r.finish();
   return q;
 }
@@ -291,12 +291,19 @@ Output readOutput(const json& value) {
 
 }  // namespace
 
+int lookupsPerDiagonal(const Quality& q) { return (q.viewSteps + q.samplesPerLookup - 1) / q.samplesPerLookup; }
+
+int cubeFaceSize(const Quality& q) {
+  if (q.mapSizeGiven || q.cubeMapSize <= 0) return q.mapSize;
+  return std::min(q.mapSize, std::max(q.cubeMapSize, lookupsPerDiagonal(q)));
+}
+
 // Chosen from the error-versus-time study (docs/ERROR_VS_TIME.md): the view steps dominate
 // the error, maps beyond 256 texels and light steps beyond 128 barely matter at preview.
 Quality qualityPreset(const std::string& name, const std::string& field) {
-  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2, 1};
-  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4, 1};
-  if (name == "final") return {"final", 512, 100, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1};
+  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2, 1, 64};
+  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4, 1, 256};
+  if (name == "final") return {"final", 512, 100, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1, 512};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
 

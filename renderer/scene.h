@@ -94,10 +94,25 @@ struct Quality {
   // steps, its optical depth linear between reads (shaders/camera.comp, SUBSTEPS); dual
   // marches toward the light at every view sample.
   int samplesPerLookup = 1;
+  // The preset's face size for cube maps (point and spot lights inside or around the volume):
+  // cubeFaceSize. 0: mapSize.
+  int cubeMapSize = 0;
   // The scene named `coefficients`: a count that does not fit one render is refused, not
   // lowered (Renderer::fitMaps).
   bool coefficientsGiven = false;
+  // The scene named `map_size`: every map takes it, cube maps too (cubeFaceSize).
+  bool mapSizeGiven = false;
 };
+
+// The light lookups a view ray takes across the box's diagonal: view steps over samples per lookup.
+int lookupsPerDiagonal(const Quality& q);
+// The face size of a cube map (a point or spot light inside or around the volume; other maps
+// take mapSize): a named map_size as it is, else the preset's cube size, no coarser than the
+// lookups' spacing (as mapSizeForSteps) nor finer than mapSize. A point light's light falls as
+// 1 / r^2, so the view mostly sees it near the light, where a face's texels (2r / size at
+// distance r) are small; the presets' cube sizes were chosen by measurement
+// (docs/ERROR_VS_TIME.md, "Cube maps").
+int cubeFaceSize(const Quality& q);
 
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.
 Quality qualityPreset(const std::string& name, const std::string& field = "quality");

@@ -115,13 +115,23 @@ layout(binding = LIGHT_MAP_BINDING) uniform sampler2DArray lightMaps;
 #endif
 layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps;
 
+// Where the bound textures hold position uv of light i's map, `stack` texels a side: a light's
+// own texels fill the corner of a stack as large as the largest map (stackInto), and a read
+// stays half a texel inside them, so a filtered read blends only its own texels (as the clamp
+// to the edge of its own texture would).
+vec2 stackCoord(int i, vec2 uv, vec2 stack) {
+  float size = lights[i].map.y;
+  return clamp(uv * size, vec2(0.5), vec2(size - 0.5)) / stack;
+}
+
 #if defined(SLICES) || defined(CHANNELS)
 // Optical depth toward light i at depth s of its map at (uv, face), from its slices or levels.
 float mapOpticalDepth(int i, vec3 uvFace, float s) {
+  vec3 at = vec3(stackCoord(i, uvFace.xy, vec2(textureSize(lightMaps, 0).xy)), uvFace.z);
 #ifdef SLICES
-  return min(slicesLookup(lightMaps, lightKnots, uvFace, s, lights[i].map.w), TAU_MAX);
+  return min(slicesLookup(lightMaps, lightKnots, at, s, lights[i].map.w), TAU_MAX);
 #else
-  return min(levelsLookup(lightMaps, uvFace, s, lights[i].map.w), TAU_MAX);
+  return min(levelsLookup(lightMaps, at, s, lights[i].map.w), TAU_MAX);
 #endif
 }
 #else
@@ -179,9 +189,10 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
   vec3 uvFace;
   float s, texelWorld;
   if (mapCoord(lights[i], x, uvFace, s, texelWorld)) {
-    vec2 size = vec2(textureSize(shadowMaps, 0).xy), texelPos = uvFace.xy * size;
-    if (all(greaterThanEqual(texelPos, vec2(0.5))) && all(lessThanEqual(texelPos, size - 0.5))) {
-      vec4 depths = textureGather(shadowMaps, uvFace);
+    float size = lights[i].map.y;
+    vec2 texelPos = uvFace.xy * size;
+    if (all(greaterThanEqual(texelPos, vec2(0.5))) && all(lessThanEqual(texelPos, vec2(size - 0.5)))) {
+      vec4 depths = textureGather(shadowMaps, vec3(stackCoord(i, uvFace.xy, vec2(textureSize(shadowMaps, 0).xy)), uvFace.z));
       float margin = 2.0 * texelWorld;
       if (all(greaterThan(depths, vec4(s + margin)))) return 1.0;
       if (all(lessThan(depths, vec4(s - margin)))) return 0.0;
@@ -295,6 +306,7 @@ void startRay(vec3 entry, vec3 dir) {
 // 3 one trilinear fetch of them, 4 its knots' fetches.
 float mapStandIn(int i, vec3 uvFace, float depth) {
   float tau = 0.01 * depth;
+  uvFace.xy = stackCoord(i, uvFace.xy, vec2(textureSize(lightMaps, 0).xy));
 #if defined(SLICES) && MAP_STAND_IN > 1
   vec3 at = sliceCoord(lightMaps, uvFace, clamp(depth / lights[i].map.w, 0.0, 1.0));
 #if MAP_STAND_IN == 2

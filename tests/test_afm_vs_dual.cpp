@@ -2,6 +2,7 @@
 // transmittance read from the map instead of marched. Tolerances in docs/VALIDATION.md.
 #include <cmath>
 #include <iostream>
+#include <sstream>
 
 #include "error.h"
 #include "gl.h"
@@ -207,6 +208,58 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   } catch (const Error& e) {
     EXPECT_EQ(e.subject(), "lights") << e.what();
   }
+}
+
+// A cube map (a point or spot light inside or around the volume) of a scene that gives no
+// map_size takes the preset's cube face size (no coarser than the lookups' spacing), not its
+// map size: a point light's light falls as 1 / r^2, so the view sees it mostly near the light,
+// where a face's texels are small. It must keep afm as close to a fine dual as the map size
+// does. A named size applies to every map; a sun or a frustum map keeps the map size, and a
+// sun beside the cube map changes neither (the camera pass stacks maps of different sizes).
+TEST(Lights, CubeMapsLeftToThePresetTakeItsCubeSize) {
+  const std::filesystem::path file = dataDir() / "Autodesk_arnold-usd_torus01.vdb";
+  Volume volume = loadVolume(file);
+  GpuVolume gpu = renderer().upload(volume);
+  auto [lo, hi] = volume.worldBounds();
+  const glm::dvec3 centre = 0.5 * (lo + hi);
+  auto vec = [](glm::dvec3 p) {
+    std::ostringstream out;
+    out << "[" << p.x << ", " << p.y << ", " << p.z << "]";
+    return out.str();
+  };
+  auto point = [&](glm::dvec3 p) { return R"({"type": "point", "intensity": 30, "position": )" + vec(p) + "}"; };
+  const std::string inside = point(centre + glm::dvec3(0, 0.5, 0)), outside = point(centre + glm::dvec3(0, 200, 0));
+  const std::string sun = R"({"type": "directional", "direction": [0.3, -1, 0.2], "intensity": 0.5})";
+  auto scene = [&](const std::string& lights, const std::string& quality) {
+    return parseSceneText(R"({"volume": "t", "lights": [)" + lights + R"(], "medium": {"density_scale": 0.2, "anisotropy": 0.3},
+        "camera": {"position": )" + vec(centre + glm::dvec3(0, 7, 8.4)) + R"(, "look_at": )" + vec(centre) + R"(, "fov_y_deg": 50},
+        "quality": )" + quality + R"(, "output": {"width": 64, "height": 48}})");
+  };
+  PassTimes times;
+  auto faceSize = [&](const Scene& s, int light) { return int(renderer().buildLightMap(gpu, s, light, times).projection.map.y); };
+  const Quality preview = qualityPreset("preview");
+  ASSERT_LT(preview.cubeMapSize, preview.mapSize);
+  EXPECT_EQ(faceSize(scene(inside, R"("preview")"), 0), std::max(preview.cubeMapSize, lookupsPerDiagonal(preview)));
+  EXPECT_EQ(faceSize(scene(inside + ", " + sun, R"("draft")"), 0), 64);
+  EXPECT_EQ(faceSize(scene(inside + ", " + sun, R"("draft")"), 1), 128);
+  EXPECT_EQ(faceSize(scene(outside, R"("draft")"), 0), 128) << "a frustum map";
+  EXPECT_EQ(faceSize(scene(inside, R"({"preset": "draft", "view_steps": 100})"), 0), 100) << "the lookups' spacing";
+  EXPECT_EQ(faceSize(scene(inside, R"({"preset": "draft", "map_size": 80})"), 0), 80);
+
+  // At draft: 64 texels a face against its map size, 128; and with a sun beside it, the
+  // sum of the two alone, each read from its own corner of the stack.
+  const Scene lowered = scene(inside, R"("draft")"), named = scene(inside, R"({"preset": "draft", "map_size": 128})");
+  Scene dual = lowered;
+  dual.method = Method::Dual;
+  dual.quality.viewSteps = dual.quality.lightSteps = 512;
+  const Image reference = renderer().renderScene(gpu, dual, times);
+  const double loweredError = relativeRmse(renderer().renderScene(gpu, lowered, times), reference);
+  const double namedError = relativeRmse(renderer().renderScene(gpu, named, times), reference);
+  std::cout << "a point light inside the torus at draft, afm against a fine dual: faces of 64 texels " << loweredError
+            << ", of 128 " << namedError << "\n";
+  EXPECT_LT(loweredError, 1.1 * namedError);
+  const Scene both = scene(inside + ", " + sun, R"("draft")");
+  EXPECT_LT(relativeRmse(renderer().renderScene(gpu, both, times), sumOfEachLightAlone(gpu, both)), 1e-4);
 }
 
 // Several lights' maps reach the camera pass stacked in one texture, kept for the next render

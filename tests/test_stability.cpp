@@ -163,6 +163,7 @@ TEST(Stability, ManyCubeMappedLightsAreRefusedClearlyOrRendered) {
 TEST(Stability, MapsBeyondTheMemoryLimitAreRefusedBeforeAnyIsBuilt) {
   Scene scene = pointLightsInside();
   scene.quality.mapSize = Limits::kMaxMapSize;
+  scene.quality.mapSizeGiven = true;  // every face at it, cube maps too
   scene.quality.map = MapKind::Levels;
   PassTimes times;
   try {
