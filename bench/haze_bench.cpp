@@ -56,7 +56,8 @@ Scene denseSmoke(int width, int height, int lights = 1) {
 }
 
 // The map sizes of `scene` (afm): per size, the median map build (every light's) and camera
-// pass, timed in turns, and the error against the converged dual reference.
+// pass, timed in turns, and the error against the converged dual reference; then dual's
+// camera pass and error at the scene's quality.
 void mapSizeTable(const Renderer& renderer, const GpuVolume& gpu, Scene scene, const std::vector<int>& sizes, int runs,
                   int referenceSteps) {
   const bench::Reference reference = bench::convergedReference(renderer, gpu, scene, referenceSteps);
@@ -64,9 +65,11 @@ void mapSizeTable(const Renderer& renderer, const GpuVolume& gpu, Scene scene, c
   renderer.fitMaps(gpu, fitted);
   std::printf("reference: dual, %d light and view steps; its relative RMSE against %d steps: %.5f\n", referenceSteps,
               2 * referenceSteps, reference.selfError);
-  std::printf("the scene's own map size: %d\n\n", fitted.quality.mapSize);
+  std::printf("the scene's map size: %d, its cube maps': %d\n\n", fitted.quality.mapSize, cubeFaceSize(fitted.quality));
   std::printf("| map_size | map build ms | x the first row's | camera ms | relative RMSE vs reference |\n"
-              "|---:|---:|---:|---:|---:|\n");
+              "|---|---:|---:|---:|---:|\n");
+  Scene dual = scene;
+  dual.method = Method::Dual;
   std::vector<Scene> scenes;
   std::vector<std::vector<LightMap>> built(sizes.size());
   std::vector<std::function<double()>> calls;
@@ -95,6 +98,7 @@ void mapSizeTable(const Renderer& renderer, const GpuVolume& gpu, Scene scene, c
       return bench::passMs("camera", [&](PassTimes& t) { renderer.render(gpu, scenes[i], maps, t); });
     });
   }
+  calls.push_back([&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, dual, t); }); });
   const std::vector<double> ms = bench::timeInTurns(runs, calls);
   for (std::size_t i = 0; i < sizes.size(); ++i) {
     std::vector<const LightMap*> maps;
@@ -104,6 +108,8 @@ void mapSizeTable(const Renderer& renderer, const GpuVolume& gpu, Scene scene, c
     std::printf("| %d | %.1f | %.2f | %.1f | %.4f |\n", sizes[i], ms[2 * i], ms[2 * i] / ms[0], ms[2 * i + 1], error);
     std::fflush(stdout);
   }
+  PassTimes ignored;
+  std::printf("| dual | | | %.1f | %.4f |\n", ms.back(), relativeRmse(renderer.renderScene(gpu, dual, ignored), reference.image));
 }
 
 }  // namespace
