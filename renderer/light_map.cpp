@@ -118,10 +118,12 @@ std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int in
     std::snprintf(b, sizeof b, "%.17g,%.17g,%.17g", v.x, v.y, v.z);
     return std::string(b);
   };
-  // Spot angles, colour and intensity are applied in the camera pass: not part of the map.
+  // Spot angles, colour and intensity are applied in the camera pass: not part of the map. A
+  // point or spot light's map is a frustum or a cube, as the volume's box decides: both sizes.
+  const Quality& q = scene.quality;
+  const int cubeSize = l.type == LightType::Directional ? 0 : cubeFaceSize(q);
   std::snprintf(buffer, sizeof buffer, "|light=%d|sigma=%.17g|map=%s,%d,%d,%d,%d", int(l.type), scene.densityScale,
-                mapKindName(scene.quality.map), scene.quality.mapSize, cubeFaceSize(scene.quality),
-                scene.quality.coefficients, scene.quality.lightSteps);
+                mapKindName(q.map), q.mapSize, cubeSize, q.coefficients, q.lightSteps);
   key += buffer;
   key += l.type == LightType::Directional ? "|dir=" + v3(l.direction) : "|pos=" + v3(l.position);
   for (const Solid& s : scene.solids) {

@@ -83,6 +83,25 @@ TEST(Scene, MapSizeFollowsTheViewStepsUnlessGiven) {
   EXPECT_EQ(mapSize(R"({"preset": "draft", "view_steps": 4096})", points), 516);
 }
 
+// A cube map's faces (a point or spot light inside or around the volume) take the preset's cube
+// size, or the lookups where they are more, never more than the map size; a named map_size
+// sets every map.
+TEST(Scene, CubeMapsTakeThePresetsCubeSizeUnlessGiven) {
+  auto quality = [](const std::string& text) { return parseSceneText(R"({"volume": "a", "quality": )" + text + "}").quality; };
+  for (const char* preset : {"draft", "preview", "final"}) {
+    const Quality q = quality(std::string("\"") + preset + "\"");
+    EXPECT_FALSE(q.mapSizeGiven);
+    EXPECT_EQ(cubeFaceSize(q), qualityPreset(preset).cubeMapSize) << preset;
+    EXPECT_LE(cubeFaceSize(q), q.mapSize) << preset;
+  }
+  EXPECT_EQ(cubeFaceSize(quality(R"({"preset": "preview", "view_steps": 300})")), 300);  // the lookups
+  EXPECT_EQ(cubeFaceSize(quality(R"({"preset": "preview", "view_steps": 600, "samples_per_lookup": 2})")), 300);
+  EXPECT_EQ(cubeFaceSize(quality(R"({"preset": "final", "view_steps": 1000})")), 1000);
+  const Quality named = quality(R"({"preset": "preview", "map_size": 100})");
+  EXPECT_TRUE(named.mapSizeGiven);
+  EXPECT_EQ(cubeFaceSize(named), 100);
+}
+
 // A slices map whose scene gives no coefficients stores at least one slice for every 8 light
 // steps, so more light steps converge along the map's rays; the count skips those where S - 1
 // is a multiple of the 7 warp segments, and is never below its preset's (the renderer lowers
@@ -250,8 +269,14 @@ TEST(Scene, LightMapKeyHoldsWhatChangesTheMapAndNothingElse) {
   EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.coefficients = 8; }));
   EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.map = MapKind::Dct; }));
   EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.lightSteps = 7; }));
+  // The view steps set a cube map's faces where they ask for more than the preset's cube size
+  // (cubeFaceSize), and a sun's map only through map_size.
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.quality.viewSteps = s.quality.cubeMapSize + 44; }));
   Scene sun = base;
   sun.lights[0] = defaultLight();
+  Scene sunFiner = sun;
+  sunFiner.quality.viewSteps = sun.quality.cubeMapSize + 44;
+  EXPECT_EQ(lightMapKey("vol", sun, 0), lightMapKey("vol", sunFiner, 0));
   EXPECT_NE(lightMapKey("vol", sun, 0), keyAfter([](Scene& s) {
               s.lights[0] = defaultLight();
               s.lights[0].direction = glm::normalize(glm::dvec3(1, -1, 0));
