@@ -117,11 +117,13 @@ layout(binding = SHADOW_MAP_BINDING) uniform sampler2DArray shadowMaps;
 
 // Where the bound textures hold position uv of light i's map, `stack` texels a side: a light's
 // own texels fill the corner of a stack as large as the largest map (stackInto), and a read
-// stays half a texel inside them, so a filtered read blends only its own texels (as the clamp
-// to the edge of its own texture would).
+// stays half a texel inside them, as the clamp to the edge of its own texture would. The far
+// bound stays a thousandth of a texel short of the last texel's centre, so that no filter or
+// gather footprint reaches the stack's padding (undefined: a NaN there times a zero weight
+// would still be NaN).
 vec2 stackCoord(int i, vec2 uv, vec2 stack) {
   float size = lights[i].map.y;
-  return clamp(uv * size, vec2(0.5), vec2(size - 0.5)) / stack;
+  return clamp(uv * size, vec2(0.5), vec2(size - 0.501)) / stack;
 }
 
 #if defined(SLICES) || defined(CHANNELS)
