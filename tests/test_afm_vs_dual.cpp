@@ -247,7 +247,7 @@ TEST(Lights, CubeMapsLeftToThePresetTakeItsCubeSize) {
   EXPECT_EQ(faceSize(scene(inside, R"({"preset": "draft", "map_size": 80})"), 0), 80);
 
   // At draft: 64 texels a face against its map size, 128; and with a sun beside it, the
-  // sum of the two alone, each read from its own corner of the stack.
+  // sum of the two alone, each read from its own corner of the stack, for every kind of map.
   const Scene lowered = scene(inside, R"("draft")"), named = scene(inside, R"({"preset": "draft", "map_size": 128})");
   Scene dual = lowered;
   dual.method = Method::Dual;
@@ -258,8 +258,11 @@ TEST(Lights, CubeMapsLeftToThePresetTakeItsCubeSize) {
   std::cout << "a point light inside the torus at draft, afm against a fine dual: faces of 64 texels " << loweredError
             << ", of 128 " << namedError << "\n";
   EXPECT_LT(loweredError, 1.1 * namedError);
-  const Scene both = scene(inside + ", " + sun, R"("draft")");
-  EXPECT_LT(relativeRmse(renderer().renderScene(gpu, both, times), sumOfEachLightAlone(gpu, both)), 1e-4);
+  for (MapKind kind : kMapKinds) {
+    const Scene both = scene(inside + ", " + sun, std::string(R"({"preset": "draft", "map": ")") + mapKindName(kind) + "\"}");
+    EXPECT_LT(relativeRmse(renderer().renderScene(gpu, both, times), sumOfEachLightAlone(gpu, both)), 1e-4)
+        << mapKindName(kind);
+  }
 }
 
 // Several lights' maps reach the camera pass stacked in one texture, kept for the next render
