@@ -13,10 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <functional>
-#include <sstream>
 #include <iostream>
 #include <iterator>
 #include <memory>
@@ -26,7 +23,6 @@
 
 #include "command_line.h"
 #include "egl_context.h"
-#include "error.h"
 #include "renderer.h"
 #include "timing.h"
 
@@ -153,14 +149,9 @@ int main(int argc, char** argv) {
     EglContext context;
     Renderer renderer;
     if (!sceneFile.empty()) {
-      std::ifstream in(sceneFile);
-      if (!in) throw Error(ErrorCode::NotFound, sceneFile, "cannot open the scene file");
-      std::stringstream text;
-      text << in.rdbuf();
-      Scene scene = parseSceneText(text.str());
-      std::filesystem::path volumePath = scene.volume;
-      if (volumePath.is_relative()) volumePath = std::filesystem::path(sceneFile).parent_path() / volumePath;
-      GpuVolume gpu = renderer.upload(loadVolume(volumePath, scene.grid));
+      Scene scene = parseSceneFile(sceneFile);
+      GpuVolume gpu = renderer.upload(
+          loadVolume(scene.volume, scene.grid, kDefaultMaxVolumeBytes, scene.emission ? scene.emission->grid : ""));
       std::printf("scene: %s, %dx%d pixels, median of %d runs\nGL: %s | %s\n", sceneFile.c_str(), scene.output.width,
                   scene.output.height, runs, context.info().renderer.c_str(), context.info().version.c_str());
       for (const std::string& preset : presets) {

@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 
 #include "error.h"
 
@@ -369,6 +371,16 @@ Scene parseSceneText(const std::string& text) {
     bad("scene", std::string("is not valid JSON (") + e.what() + ")");
   }
   return parseScene(value);
+}
+
+Scene parseSceneFile(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw Error(ErrorCode::NotFound, file.string(), "cannot open the scene file");
+  std::stringstream text;
+  text << in.rdbuf();
+  Scene scene = parseSceneText(text.str());
+  if (std::filesystem::path(scene.volume).is_relative()) scene.volume = (file.parent_path() / scene.volume).string();
+  return scene;
 }
 
 Camera frameCamera(const glm::dvec3& boxMin, const glm::dvec3& boxMax, double fovYDeg) {

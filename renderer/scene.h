@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -174,6 +175,9 @@ struct Scene {
 // Parses and validates; throws Error(InvalidScene) whose subject is the offending field.
 Scene parseScene(const nlohmann::json& json);
 Scene parseSceneText(const std::string& text);
+// Reads and parses a scene file (haze-render, haze-bench); a relative `volume` is taken relative
+// to the file's folder. Throws Error(NotFound) naming the file when it cannot be read.
+Scene parseSceneFile(const std::filesystem::path& file);
 
 // The default camera: looks at the centre of the world box from +Z, far enough to frame it.
 Camera frameCamera(const glm::dvec3& boxMin, const glm::dvec3& boxMax, double fovYDeg = 40);

@@ -3,11 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <optional>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -48,17 +46,11 @@ int main(int argc, char** argv) {
   }
 
   try {
-    std::ifstream in(scenePath);
-    if (!in) throw haze::Error(haze::ErrorCode::NotFound, scenePath.string(), "cannot open the scene file");
-    std::stringstream text;
-    text << in.rdbuf();
-    haze::Scene scene = haze::parseSceneText(text.str());
+    haze::Scene scene = haze::parseSceneFile(scenePath);
     scene.output.format = extension.substr(1);
-    std::filesystem::path volumePath = scene.volume;
-    if (volumePath.is_relative()) volumePath = scenePath.parent_path() / volumePath;
 
     haze::Stopwatch loadClock;
-    haze::Volume volume = haze::loadVolume(volumePath, scene.grid, haze::kDefaultMaxVolumeBytes,
+    haze::Volume volume = haze::loadVolume(scene.volume, scene.grid, haze::kDefaultMaxVolumeBytes,
                                            scene.emission ? scene.emission->grid : "");
     double loadMs = loadClock.ms();
     for (const auto& warning : volume.warnings) std::cerr << "haze-render: warning: " << warning << "\n";
