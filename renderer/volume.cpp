@@ -418,6 +418,7 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
   // The block: the union of both grids' active boxes in the density's index space (the
   // emission box's corners carried through both transforms), plus one voxel of background.
   openvdb::CoordBBox bbox = chosen->evalActiveVoxelBoundingBox();
+  const openvdb::CoordBBox emissionBox = emitting ? emitting->evalActiveVoxelBoundingBox() : openvdb::CoordBBox();
   glm::dmat4 emissionToDensity(1.0);
   bool sameLattice = true;
   if (emitting) {
@@ -425,11 +426,11 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     emissionToDensity = glm::inverse(volume.worldFromIndex) * emissionWorld;
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) sameLattice = sameLattice && std::abs(emissionToDensity[c][r] - glm::dmat4(1.0)[c][r]) < 1e-9;
-    openvdb::CoordBBox box = emitting->evalActiveVoxelBoundingBox();
-    if (!box.empty())
+    if (!emissionBox.empty())
       for (int i = 0; i < 8; ++i) {
-        glm::dvec3 corner((i & 1) ? box.max().x() + 1 : box.min().x() - 1, (i & 2) ? box.max().y() + 1 : box.min().y() - 1,
-                          (i & 4) ? box.max().z() + 1 : box.min().z() - 1);
+        glm::dvec3 corner((i & 1) ? emissionBox.max().x() + 1 : emissionBox.min().x() - 1,
+                          (i & 2) ? emissionBox.max().y() + 1 : emissionBox.min().y() - 1,
+                          (i & 4) ? emissionBox.max().z() + 1 : emissionBox.min().z() - 1);
         glm::dvec3 q(emissionToDensity * glm::dvec4(corner, 1.0));
         bbox.expand(openvdb::Coord(int(std::floor(q.x)), int(std::floor(q.y)), int(std::floor(q.z))));
         bbox.expand(openvdb::Coord(int(std::ceil(q.x)), int(std::ceil(q.y)), int(std::ceil(q.z))));
@@ -455,13 +456,13 @@ Volume loadVolume(const std::filesystem::path& file, const std::string& gridName
     if (emitting) {
       volume.emission = BrickGrid(dims);
       std::uint64_t ignored = 0;
-      const openvdb::CoordBBox own = emitting->evalActiveVoxelBoundingBox();
-      if (!sameLattice && !own.empty()) {
+      if (!sameLattice && !emissionBox.empty()) {
         Volume::Lattice& lattice = volume.emissionLattice.emplace();
-        const openvdb::Coord ownLo = own.min().offsetBy(-1);
+        const openvdb::Coord ownLo = emissionBox.min().offsetBy(-1);
         lattice.indexMin = glm::ivec3(ownLo.x(), ownLo.y(), ownLo.z());
         lattice.worldFromIndex = worldFromIndexOf(*emitting);
-        lattice.values = BrickGrid(glm::ivec3(own.dim().x() + 2, own.dim().y() + 2, own.dim().z() + 2));
+        const openvdb::Coord dimsOwn = emissionBox.dim();
+        lattice.values = BrickGrid(glm::ivec3(dimsOwn.x() + 2, dimsOwn.y() + 2, dimsOwn.z() + 2));
         withScalarGrid(emitting, [&](const auto& grid) {
           return copyActive(file, grid, ownLo, lattice.values, ignored, volume.warnings, volume.bytes(), maxBytes);
         });
