@@ -85,9 +85,12 @@ std::vector<unsigned char> encodeExr(const Image& image, bool half) {
     frame.insert(names[c], Imf::Slice(type, base + c * (half ? sizeof(Imath::half) : sizeof(float)), pixelStride,
                                       pixelStride * image.width));
   MemoryStream stream;
-  Imf::OutputFile file(stream, header);
-  file.setFrameBuffer(frame);
-  file.writePixels(image.height);
+  {
+    // The file's line offset table is written when it closes: take the bytes after that.
+    Imf::OutputFile file(stream, header);
+    file.setFrameBuffer(frame);
+    file.writePixels(image.height);
+  }
   return stream.take();
 }
 

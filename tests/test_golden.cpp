@@ -46,6 +46,48 @@ TEST_P(Golden, MatchesTheStoredImage) {
   if (HasFailure()) saveImages(std::string("golden-") + c.name, image, &expected);
 }
 
+// An EXR's line offset table (after the header) gives each block of scanlines' byte offset;
+// OpenEXR's own reader rebuilds a table left empty, stricter readers refuse the file. So the
+// table is read here without OpenEXR: every entry must point at its block, whose first field
+// is the block's first scanline.
+TEST(Exr, LineOffsetsPointAtTheirBlocks) {
+  Image image;
+  image.width = 7;
+  image.height = 41;  // three blocks of 16 scanlines (ZIP, the default), the last one short
+  image.rgba.assign(std::size_t(image.width) * image.height * 4, 0.25f);
+  for (bool half : {false, true}) {
+    const std::vector<unsigned char> bytes = encodeExr(image, half);
+    auto readInt = [&bytes](std::size_t at, int size) {
+      std::uint64_t v = 0;
+      for (int k = size - 1; k >= 0; --k) v = v << 8 | bytes.at(at + k);
+      return v;
+    };
+    std::size_t at = 8;  // magic and version
+    int linesPerBlock = 0;
+    while (bytes.at(at) != 0) {  // attributes: name, type (both null-terminated), size, value
+      std::string name(reinterpret_cast<const char*>(&bytes[at]));
+      at += name.size() + 1;
+      at += std::string(reinterpret_cast<const char*>(&bytes[at])).size() + 1;
+      std::size_t size = readInt(at, 4);
+      at += 4;
+      if (name == "compression") linesPerBlock = bytes.at(at) == 3 ? 16 : bytes.at(at) <= 2 ? 1 : 0;
+      at += size;
+    }
+    ++at;
+    ASSERT_GT(linesPerBlock, 0) << "a compression this test does not know";
+    const int blocks = (image.height + linesPerBlock - 1) / linesPerBlock;
+    for (int b = 0; b < blocks; ++b) {
+      std::uint64_t offset = readInt(at + 8 * b, 8);
+      ASSERT_GT(offset, at + 8 * blocks - 1) << "block " << b << (half ? " (half)" : " (float)");
+      EXPECT_EQ(readInt(offset, 4), std::uint64_t(b * linesPerBlock)) << "block " << b;
+    }
+    std::filesystem::path file = std::filesystem::path(HAZE_TEST_OUTPUT_DIR) / "exr-offsets.exr";
+    std::filesystem::create_directories(file.parent_path());
+    writeFile(file, bytes);
+    EXPECT_EQ(decodeExr(file).rgba, image.rgba);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Scenes, Golden,
     testing::Values(
