@@ -28,6 +28,7 @@ layout(rgba32f, binding = 0) uniform image2DArray knotImage;  // KNOT_LAYERS a f
 layout(r16, binding = 1) uniform image3D sliceImage;  // read by the fill pass
 const int PASSES = 3;
 float warp[WARP_SEGMENTS + 1];  // knot depths, Kstart first and Kend last
+float nextSliceDepth;           // pass 2: the depth of slice j
 
 // Whether the ray of texel (q, this face) meets the medium: its last slice, G, is above 0.
 bool lit(ivec2 q) {
@@ -57,9 +58,9 @@ bool record(int pass, float start, float subDt, float tauBefore, float dtau) {
         warp[j] = start + (nextTau - tauBefore) / dtau * subDt;
     return j >= WARP_SEGMENTS;
   }
-  if (sliceDepth(j) <= end)
-    for (; j < SLICES - 1 && sliceDepth(j) <= end; ++j)
-      storeSlice(j, tauBefore + dtau * clamp((sliceDepth(j) - start) / subDt, 0.0, 1.0));
+  if (nextSliceDepth <= end)
+    for (; j < SLICES - 1 && nextSliceDepth <= end; nextSliceDepth = sliceDepth(++j))
+      storeSlice(j, tauBefore + dtau * clamp((nextSliceDepth - start) / subDt, 0.0, 1.0));
   return j >= SLICES - 1;
 }
 
@@ -68,6 +69,7 @@ void finishPass(int pass) {
   if (pass == 1) {
     for (; j < WARP_SEGMENTS; ++j) warp[j] = kend;  // knots the sums miss by rounding
     j = 1;
+    nextSliceDepth = sliceDepth(1);
     storeSlice(0, 0.0);
   }
 }
