@@ -268,6 +268,10 @@ vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
   float a = (s0 - tClosest) / d, b = (s1 - tClosest) / d;
   // atan(b) - atan(a) without cancellation when both are large and alike.
   float dPhi = a * b > -1.0 ? atan((b - a) / (1.0 + a * b)) : atan(b) - atan(a);
+#ifdef ISOTROPIC_POINTS
+  // Point lights only, in an isotropic medium: p = 1 / 4 pi, and nothing is left to integrate.
+  return L.radiance.rgb * (dPhi / d) / (4.0 * PI * (s1 - s0));
+#else
   int parts = clamp(int(ceil(dPhi / angularPart)), 1, MAX_ANGULAR_PARTS);
   float part = dPhi / float(parts), phi0 = atan(a);
   const float NODE = 0.7745966692, W_OUTER = 5.0 / 18.0, W_CENTRE = 8.0 / 18.0;
@@ -282,6 +286,7 @@ vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
       angular += weight * cone * henyeyGreenstein(dot(travel, -dir), anisotropy);
     }
   return L.radiance.rgb * (dPhi / d) * angular / (float(parts) * (s1 - s0));
+#endif
 }
 #endif
 

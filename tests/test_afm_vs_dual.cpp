@@ -159,6 +159,33 @@ TEST(Lights, SeveralLightsRenderAsTheSumOfEachAlone) {
   }
 }
 
+// In an isotropic medium without spot lights a point light's view step is integrated in
+// closed form (ISOTROPIC_POINTS, renderer.cpp), elsewhere by quadrature in the angle seen from
+// the light: a phase function a millionth away from isotropic takes the quadrature, and the
+// two must agree, light inside the smoke and light outside it, in both methods.
+TEST(Lights, IsotropicPointLightsNeedNoQuadrature) {
+  Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene = parseSceneText(R"({"volume": "smoke",
+      "camera": {"position": [70, 45, 70], "look_at": [-7, 40, 0], "up": [0, 1, 0], "fov_y_deg": 45},
+      "lights": [{"type": "point", "position": [-7, 40, 0], "intensity": 3000},
+                 {"type": "point", "position": [-40, 20, 40], "color": [0.4, 0.6, 1.0], "intensity": 3000}],
+      "medium": {"density_scale": 0.5}, "quality": "draft", "output": {"width": 96, "height": 54}})");
+  for (Method method : {Method::Afm, Method::Dual}) {
+    scene.method = method;
+    scene.anisotropy = 0;
+    PassTimes times;
+    Image closedForm = renderer().renderScene(gpu, scene, times);
+    scene.anisotropy = 1e-6;
+    Image quadrature = renderer().renderScene(gpu, scene, times);
+    ASSERT_EQ(invalidPixels(closedForm), 0);
+    double radiance = 0;  // not a blank frame: the mean of RGB
+    for (std::size_t k = 0; k < closedForm.rgba.size(); ++k) radiance += k % 4 == 3 ? 0.0 : closedForm.rgba[k];
+    EXPECT_GT(radiance / (0.75 * closedForm.rgba.size()), 1e-3) << methodName(method);
+    EXPECT_LT(relativeRmse(closedForm, quadrature), 1e-5) << methodName(method);
+  }
+}
+
 // All lights' slices share one 3D texture (GL_MAX_3D_TEXTURE_SIZE layers, 2048 on llvmpipe), a
 // point light inside the volume six faces of it. Eight of them at `final` (100 slices, 4800
 // layers) render with as many slices as fit, off the knots: on llvmpipe 2048 / 48 faces is 42,
