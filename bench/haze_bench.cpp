@@ -204,34 +204,52 @@ int main(int argc, char** argv) {
         afm[k].quality.map = maps[k];
         built.push_back(renderer.buildLightMap(gpu, afm[k], 0, ignored));
       }
-      std::vector<std::function<double()>> calls = {
-          [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, unlit, t); }); },
-          [&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, dual, t); }); }};
+      // Where llvmpipe places a program's machine code moves its time by up to half: two
+      // compiled copies of the same unlit march measured 53 and 80 ms in one run
+      // (docs/PERFORMANCE.md, fourteenth session). So the floor and afm's pass each run in
+      // kCopies renderers, each compiling its own copy, and their rows take the fastest copy.
+      constexpr int kCopies = 3;
+      std::vector<std::unique_ptr<Renderer>> copies;  // besides `renderer`
+      for (int c = 1; c < kCopies; ++c) copies.push_back(std::make_unique<Renderer>());
+      auto copy = [&](int c) -> Renderer& { return c == 0 ? renderer : *copies[c - 1]; };
+      std::vector<std::function<double()>> calls;
+      for (int c = 0; c < kCopies; ++c)
+        calls.push_back([&, c] { return bench::passMs("camera", [&](PassTimes& t) { copy(c).renderScene(gpu, unlit, t); }); });
+      calls.push_back([&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, dual, t); }); });
       for (const auto& r : standIn)
         calls.push_back(
             [&] { return bench::passMs("camera", [&](PassTimes& t) { r->render(gpu, slices, {&slicesMap}, t); }); });
       const std::size_t firstMap = calls.size();
       for (std::size_t k = 0; k < maps.size(); ++k) {
         calls.push_back([&, k] { return bench::passMs("light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, afm[k], 0, t); }); });
-        calls.push_back([&, k] { return bench::passMs("camera", [&](PassTimes& t) { renderer.render(gpu, afm[k], {&built[k]}, t); }); });
+        for (int c = 0; c < kCopies; ++c)
+          calls.push_back(
+              [&, k, c] { return bench::passMs("camera", [&](PassTimes& t) { copy(c).render(gpu, afm[k], {&built[k]}, t); }); });
       }
       const std::vector<double> ms = bench::timeInTurns(runs, calls);
-      const double floorMs = ms[0], dualMs = ms[1];
+      auto fastest = [&ms](std::size_t first) { return *std::min_element(ms.begin() + first, ms.begin() + first + kCopies); };
+      auto eachCopy = [&ms](std::size_t first) {
+        std::string text;
+        for (int c = 0; c < kCopies; ++c) text += (c ? " / " : "") + std::to_string(int(std::lround(ms[first + c])));
+        return text;
+      };
+      const double floorMs = fastest(0), dualMs = ms[kCopies];
       const Quality& q = scene.quality;
-      std::printf("| %s (map %d, %d values, %d light / %d view steps, %d a lookup) | unlit march | %.1f | 1.00 | %.2f | |\n",
-                  preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, q.samplesPerLookup, floorMs,
-                  floorMs / dualMs);
+      std::printf("| %s (map %d, %d values, %d light / %d view steps, %d a lookup) | unlit march (fastest copy of %s) | %.1f | 1.00 | %.2f | |\n",
+                  preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, q.samplesPerLookup, eachCopy(0).c_str(),
+                  floorMs, floorMs / dualMs);
       for (std::size_t k = 0; k < standIns.size(); ++k)
-        std::printf("| %s | %s | %.1f | %.2f | %.2f | |\n", preset, standIns[k].second, ms[2 + k], ms[2 + k] / floorMs,
-                    ms[2 + k] / dualMs);
+        std::printf("| %s | %s | %.1f | %.2f | %.2f | |\n", preset, standIns[k].second, ms[kCopies + 1 + k],
+                    ms[kCopies + 1 + k] / floorMs, ms[kCopies + 1 + k] / dualMs);
       for (std::size_t k = 0; k < maps.size(); ++k) {
         const char* name = mapKindName(maps[k]);
-        const double mapMs = ms[firstMap + 2 * k], afmMs = ms[firstMap + 1 + 2 * k];
+        const std::size_t at = firstMap + (1 + kCopies) * k;
+        const double mapMs = ms[at], afmMs = fastest(at + 1);
         const double afmError = relativeRmse(renderer.render(gpu, afm[k], {&built[k]}, ignored), reference);
         std::printf("| %s | afm %s map build | %.1f | %.2f | %.2f | |\n", preset, name, mapMs, mapMs / floorMs,
                     mapMs / dualMs);
-        std::printf("| %s | afm %s render, map built | %.1f | %.2f | %.2f | %.4f |\n", preset, name, afmMs,
-                    afmMs / floorMs, afmMs / dualMs, afmError);
+        std::printf("| %s | afm %s render, map built (fastest copy of %s) | %.1f | %.2f | %.2f | %.4f |\n", preset, name,
+                    eachCopy(at + 1).c_str(), afmMs, afmMs / floorMs, afmMs / dualMs, afmError);
       }
       std::printf("| %s | dual render | %.1f | %.2f | 1.00 | %.4f |\n", preset, dualMs, dualMs / floorMs,
                   relativeRmse(renderer.renderScene(gpu, dual, ignored), reference));
