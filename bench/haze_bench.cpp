@@ -69,6 +69,11 @@ void mapSizeTable(const Renderer& renderer, const GpuVolume& gpu, Scene scene, c
   std::vector<Scene> scenes;
   std::vector<std::vector<LightMap>> built(sizes.size());
   std::vector<std::function<double()>> calls;
+  auto mapsOf = [&built](std::size_t i) {
+    std::vector<const LightMap*> maps;
+    for (const LightMap& m : built[i]) maps.push_back(&m);
+    return maps;
+  };
   for (int size : sizes) {
     Scene s = scene;
     s.method = Method::Afm;
@@ -89,18 +94,14 @@ void mapSizeTable(const Renderer& renderer, const GpuVolume& gpu, Scene scene, c
       return ms;
     });
     calls.push_back([&, i] {
-      std::vector<const LightMap*> maps;
-      for (const LightMap& m : built[i]) maps.push_back(&m);
-      return bench::passMs("camera", [&](PassTimes& t) { renderer.render(gpu, scenes[i], maps, t); });
+      return bench::passMs("camera", [&](PassTimes& t) { renderer.render(gpu, scenes[i], mapsOf(i), t); });
     });
   }
   calls.push_back([&] { return bench::passMs("camera", [&](PassTimes& t) { renderer.renderScene(gpu, dual, t); }); });
   const std::vector<double> ms = bench::timeInTurns(runs, calls);
   for (std::size_t i = 0; i < sizes.size(); ++i) {
-    std::vector<const LightMap*> maps;
-    for (const LightMap& m : built[i]) maps.push_back(&m);
     PassTimes ignored;
-    const double error = relativeRmse(renderer.render(gpu, scenes[i], maps, ignored), reference.image);
+    const double error = relativeRmse(renderer.render(gpu, scenes[i], mapsOf(i), ignored), reference.image);
     std::printf("| %d | %.1f | %.2f | %.1f | %.4f |\n", sizes[i], ms[2 * i], ms[2 * i] / ms[0], ms[2 * i + 1], error);
     std::fflush(stdout);
   }

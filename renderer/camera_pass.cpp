@@ -29,11 +29,13 @@ void stackInto(Texture& stacked, const std::vector<const Texture*>& parts, GLenu
   };
   const GLint format = level0(*parts[0], GL_TEXTURE_INTERNAL_FORMAT);
   GLint width = 0, height = 0, total = 0;
-  std::vector<GLint> depths;
+  std::vector<glm::ivec3> sizes;  // each part's width, height and layers
   for (const Texture* part : parts) {
-    width = std::max(width, level0(*part, GL_TEXTURE_WIDTH));
-    height = std::max(height, level0(*part, GL_TEXTURE_HEIGHT));
-    total += depths.emplace_back(level0(*part, GL_TEXTURE_DEPTH));
+    const glm::ivec3& size = sizes.emplace_back(level0(*part, GL_TEXTURE_WIDTH), level0(*part, GL_TEXTURE_HEIGHT),
+                                                level0(*part, GL_TEXTURE_DEPTH));
+    width = std::max(width, size.x);
+    height = std::max(height, size.y);
+    total += size.z;
   }
   GLint maxLayers = 0;
   glGetIntegerv(target == GL_TEXTURE_3D ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &maxLayers);
@@ -54,9 +56,9 @@ void stackInto(Texture& stacked, const std::vector<const Texture*>& parts, GLenu
       glTextureParameteri(stacked.name(), parameter, value);
     }
   }
-  for (std::size_t i = 0, layer = 0; i < parts.size(); layer += std::size_t(depths[i]), ++i)
-    glCopyImageSubData(parts[i]->name(), target, 0, 0, 0, 0, stacked.name(), target, 0, 0, 0, GLint(layer),
-                       level0(*parts[i], GL_TEXTURE_WIDTH), level0(*parts[i], GL_TEXTURE_HEIGHT), depths[i]);
+  for (std::size_t i = 0, layer = 0; i < parts.size(); layer += std::size_t(sizes[i].z), ++i)
+    glCopyImageSubData(parts[i]->name(), target, 0, 0, 0, 0, stacked.name(), target, 0, 0, 0, GLint(layer), sizes[i].x,
+                       sizes[i].y, sizes[i].z);
 }
 
 // The map textures the camera pass binds: one light's own, or every light's layers stacked in
