@@ -567,7 +567,9 @@ void main() {
   if (tSolid < 1e30) {
     addCount(SURFACES, 1u);
     vec3 x = origin + tSolid * dir;
-    vec3 n = dot(solidNormal, dir) > 0.0 ? -solidNormal : solidNormal;
+    // SPEC §1's n: the plane's own normal, a sphere's or a box's outward one, whichever side
+    // the camera sees (a plane seen from behind is lit by the lights on its normal's side).
+    vec3 n = solidNormal;
     vec3 shaded = vec3(0.0);
     for (int i = 0; i < LIGHT_COUNT; ++i) {
       vec3 toLight;

@@ -10,6 +10,9 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <random>
+
+#include <nlohmann/json.hpp>
 
 #include <glm/gtc/matrix_transform.hpp>
 
@@ -113,6 +116,14 @@ std::vector<Case> cases() {
                      {"type": "sphere", "center": [0.55, -0.45, 0.35], "radius": 0.22, "albedo": [0.8, 0.3, 0.3]},
                      {"type": "box", "min": [-0.75, -0.75, -0.3], "max": [-0.45, -0.2, 0.1], "albedo": [0.3, 0.7, 0.3]}])",
        0.001},  // shadows are exact in both methods: afm's map decides only where it is sure
+      {"a-plane-seen-from-behind-through-the-cloud", "",
+       R"("camera": {"position": [0.9, -1.7, 1.5], "look_at": [0.2, -0.5, 0.1], "up": [0, 1, 0], "fov_y_deg": 50},
+          "lights": [{"type": "directional", "direction": [-0.3, -1, -0.2], "intensity": 2},
+                     {"type": "point", "position": [0.7, -1.0, 0.6], "color": [0.4, 0.6, 1], "intensity": 0.5}],
+          "medium": {"density_scale": 2},
+          "solids": [{"type": "plane", "point": [0, -0.4, 0], "normal": [0.1, 1, 0.1], "albedo": [0.6, 0.6, 0.5]},
+                     {"type": "sphere", "center": [0.6, -0.9, 0.2], "radius": 0.12, "albedo": [0.8, 0.3, 0.3]}])",
+       0.001},  // SPEC's n is the plane's own: the sun above lights its underside, the point light below does not
       {"colour-emission-on-its-own-grid", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 1}], "medium": {"density_scale": 1},
           "emission": {"grid": "heat", "color": [1, 0.45, 0.12], "intensity": 4})",
@@ -266,6 +277,90 @@ INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
                            for (char& ch : name) ch = ch == '-' ? '_' : ch;
                            return name;
                          });
+
+// A random scene of every part of the model at once, around the procedural cloud: one to three
+// lights of any kind, inside or around it, any phase function, albedo and density scale, the
+// camera anywhere (inside too), solids that may overlap, hide lights or be seen from behind,
+// emission, transparent output.
+nlohmann::json randomScene(std::mt19937& rng) {
+  auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  auto chance = [&](double p) { return uniform(0, 1) < p; };
+  auto vec = [](const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
+  auto around = [&](double r) { return vec(glm::dvec3(uniform(-r, r), uniform(-r, r), uniform(-r, r))); };
+  auto colour = [&] { return vec(glm::dvec3(uniform(0.2, 1), uniform(0.2, 1), uniform(0.2, 1))); };
+  const glm::dvec3 centre(0.3, -0.2, 0.1);
+  auto near = [&](double r) { return centre + r * glm::normalize(glm::dvec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1))); };
+
+  nlohmann::json scene;
+  scene["camera"] = {{"position", vec(near(chance(0.15) ? uniform(0, 0.4) : uniform(1.2, 4)))},
+                     {"look_at", vec(centre + glm::dvec3(uniform(-0.3, 0.3), uniform(-0.3, 0.3), uniform(-0.3, 0.3)))},
+                     {"up", {0, 1, 0}},
+                     {"fov_y_deg", uniform(15, 90)}};
+  scene["lights"] = nlohmann::json::array();
+  for (int n = 1 + int(uniform(0, 3)); n > 0; --n) {
+    const double kind = uniform(0, 1);
+    const glm::dvec3 position = near(chance(0.4) ? uniform(0, 0.5) : uniform(0.8, 2.5));
+    if (kind < 0.35) {
+      scene["lights"].push_back({{"type", "directional"}, {"direction", around(1)}, {"color", colour()}, {"intensity", uniform(0.5, 5)}});
+    } else if (kind < 0.7) {
+      scene["lights"].push_back({{"type", "point"}, {"position", vec(position)}, {"color", colour()}, {"intensity", uniform(0.1, 3)}});
+    } else {
+      const double outer = uniform(5, 80), inner = chance(0.2) ? outer : uniform(0, outer);
+      scene["lights"].push_back({{"type", "spot"}, {"position", vec(position)},
+                                 {"direction", vec(centre - position + glm::dvec3(uniform(-0.5, 0.5), uniform(-0.5, 0.5), uniform(-0.5, 0.5)))},
+                                 {"inner_deg", inner}, {"outer_deg", outer}, {"color", colour()}, {"intensity", uniform(0.5, 5)}});
+    }
+  }
+  scene["medium"] = {{"density_scale", std::exp(uniform(std::log(0.2), std::log(30)))},
+                     {"albedo", vec(glm::dvec3(uniform(0, 1), uniform(0, 1), uniform(0, 1)))},
+                     {"anisotropy", uniform(-0.9, 0.9)}};
+  scene["background"] = vec(glm::dvec3(uniform(0, 0.3), uniform(0, 0.3), uniform(0, 0.3)));
+  if (chance(0.5)) {
+    const glm::dvec3 low = centre - glm::dvec3(uniform(0, 0.6), uniform(0, 0.6), uniform(0, 0.6));
+    const glm::dvec3 high = centre + glm::dvec3(uniform(0, 0.6), uniform(0, 0.6), uniform(0, 0.6));
+    scene["solids"] = {
+        {{"type", "plane"}, {"point", {0, uniform(-0.9, -0.3), 0}}, {"normal", {uniform(-0.3, 0.3), 1, uniform(-0.3, 0.3)}}, {"albedo", {0.5, 0.5, 0.5}}},
+        {{"type", "sphere"}, {"center", vec(centre + glm::dvec3(uniform(-0.5, 0.5), uniform(-0.5, 0.5), uniform(-0.5, 0.5)))},
+         {"radius", uniform(0.05, 0.3)}, {"albedo", {0.7, 0.6, 0.5}}},
+        {{"type", "box"}, {"min", vec(low)}, {"max", vec(high)}, {"albedo", {0.3, 0.6, 0.3}}}};
+  }
+  if (chance(0.25))
+    scene["emission"] = chance(0.5) ? nlohmann::json{{"grid", "heat"}, {"color", {1, 0.45, 0.12}}, {"intensity", 3}}
+                                    : nlohmann::json{{"grid", "heat"}, {"mode", "blackbody"}, {"temperature_scale", 1500}, {"intensity", 2}};
+  return scene;
+}
+
+// Both methods at `final` on random scenes (fixed seeds), against the reference: within 1%, or
+// twice the reference's own distance from itself at twice its step where that is larger (a
+// hard spot's edge through the medium converges slowly in the reference too).
+class RandomScene : public testing::TestWithParam<int> {};
+
+TEST_P(RandomScene, BothMethodsAtFinalMatchTheReference) {
+  std::mt19937 rng(GetParam());
+  const nlohmann::json body = randomScene(rng);
+  const bool dense = body["medium"]["density_scale"].get<double>() > 10;
+  const std::string text = body.dump();
+  Case c{"random", "", text.substr(1, text.size() - 2), 0.01, std::uniform_real_distribution<double>(0, 1)(rng) < 0.3,
+         dense ? 0.1 : 0.25};
+  std::cout << "scene: " << text << "\n";
+  Scene scene = sceneOf(c, R"("final")");
+  const Image reference = renderReference(fileOf(c), scene, c.stepVoxels);
+  const double referenceSelf = relativeRmse(renderReference(fileOf(c), scene, 2 * c.stepVoxels), reference);
+  std::cout << "the reference at twice its step is " << referenceSelf << " from it\n";
+  for (Method method : {Method::Dual, Method::Afm}) {
+    scene.method = method;
+    const Image image = renderFile(fileOf(c), scene);
+    EXPECT_EQ(invalidPixels(image), 0);
+    const double error = relativeRmse(image, reference), alpha = maxAlphaDifference(image, reference);
+    std::cout << methodName(method) << " at final: relative RMSE " << error << ", largest alpha difference " << alpha << "\n";
+    EXPECT_LT(error, std::max(c.tolerance, 2 * referenceSelf)) << methodName(method);
+    EXPECT_LT(alpha, 0.01) << methodName(method);
+    if (HasFailure() || envFlag("HAZE_SAVE_IMAGES"))
+      saveImages("reference-random-" + std::to_string(GetParam()) + "-" + methodName(method), image, &reference);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, RandomScene, testing::Range(1, 9));
 
 }  // namespace
 }  // namespace haze::test
