@@ -5,16 +5,15 @@
 // and blackbody emission from a grid on a transform of its own, with and without lights, a
 // stiff medium, active tiles, the background and transparent output. Each method
 // is checked at `final`, in both volume layouts, and must come closer to the reference as its
-// steps grow.
+// steps grow. Random scenes (fixed seeds) then combine all of it at once.
 #include <cmath>
 #include <functional>
 #include <iostream>
 #include <map>
 #include <random>
 
-#include <nlohmann/json.hpp>
-
 #include <glm/gtc/matrix_transform.hpp>
+#include <nlohmann/json.hpp>
 
 #include "reference.h"
 #include "scene.h"
