@@ -329,21 +329,45 @@ nlohmann::json randomScene(std::mt19937& rng) {
   return scene;
 }
 
+// Whether any pixel of `image` shows more than black or the plain background (light scattered
+// by the medium, a lit solid, the background through the medium).
+bool showsSomething(const Image& image, const Scene& scene) {
+  const glm::dvec3 plain = scene.output.transparent ? glm::dvec3(0) : scene.background;
+  for (std::size_t i = 0; i < image.rgba.size(); i += 4) {
+    bool black = true, background = true;
+    for (int k = 0; k < 3; ++k) {
+      black = black && std::abs(image.rgba[i + k]) <= 1e-6;
+      background = background && std::abs(image.rgba[i + k] - plain[k]) <= 1e-6;
+    }
+    if (!black && !background) return true;
+  }
+  return false;
+}
+
 // Both methods at `final` on random scenes (fixed seeds), against the reference: within 1%, or
 // twice the reference's own distance from itself at twice its step where that is larger (a
-// hard spot's edge through the medium converges slowly in the reference too).
+// hard spot's edge through the medium converges slowly in the reference too). A scene whose
+// reference shows nothing (the camera inside an unlit box) checks nothing: the next draw
+// replaces it.
 class RandomScene : public testing::TestWithParam<int> {};
 
 TEST_P(RandomScene, BothMethodsAtFinalMatchTheReference) {
   std::mt19937 rng(GetParam());
-  const nlohmann::json body = randomScene(rng);
-  const bool dense = body["medium"]["density_scale"].get<double>() > 10;
-  const std::string text = body.dump();
-  Case c{"random", "", text.substr(1, text.size() - 2), 0.01, std::uniform_real_distribution<double>(0, 1)(rng) < 0.3,
-         dense ? 0.1 : 0.25};
-  std::cout << "scene: " << text << "\n";
-  Scene scene = sceneOf(c, R"("final")");
-  const Image reference = renderReference(fileOf(c), scene, c.stepVoxels);
+  Case c{"random", "", "", 0.01};
+  Scene scene;
+  Image reference;
+  for (int draw = 0; draw < 4; ++draw) {
+    const nlohmann::json body = randomScene(rng);
+    const std::string text = body.dump();
+    c.body = text.substr(1, text.size() - 2);
+    c.transparent = std::uniform_real_distribution<double>(0, 1)(rng) < 0.3;
+    c.stepVoxels = body["medium"]["density_scale"].get<double>() > 10 ? 0.1 : 0.25;
+    std::cout << "scene: " << text << "\n";
+    scene = sceneOf(c, R"("final")");
+    reference = renderReference(fileOf(c), scene, c.stepVoxels);
+    if (showsSomething(reference, scene)) break;
+  }
+  ASSERT_TRUE(showsSomething(reference, scene)) << "four draws showed nothing";
   const double referenceSelf = relativeRmse(renderReference(fileOf(c), scene, 2 * c.stepVoxels), reference);
   std::cout << "the reference at twice its step is " << referenceSelf << " from it\n";
   for (Method method : {Method::Dual, Method::Afm}) {
