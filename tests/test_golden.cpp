@@ -81,8 +81,7 @@ TEST(Exr, LineOffsetsPointAtTheirBlocks) {
       ASSERT_GT(offset, at + 8 * blocks - 1) << "block " << b << (half ? " (half)" : " (float)");
       EXPECT_EQ(readInt(offset, 4), std::uint64_t(b * linesPerBlock)) << "block " << b;
     }
-    std::filesystem::path file = std::filesystem::path(HAZE_TEST_OUTPUT_DIR) / "exr-offsets.exr";
-    std::filesystem::create_directories(file.parent_path());
+    const std::filesystem::path file = tempDir() / "exr-offsets.exr";
     writeFile(file, bytes);
     EXPECT_EQ(decodeExr(file).rgba, image.rgba);
   }

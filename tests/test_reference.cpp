@@ -216,6 +216,24 @@ double maxAlphaDifference(const Image& a, const Image& b) {
   return worst;
 }
 
+// Both methods render `scene` (at its quality) within `tolerance` of `reference`, relative RMSE
+// of linear RGB, alpha within 0.01, every pixel valid; images saved as reference-LABEL-METHOD
+// on failure (or with HAZE_SAVE_IMAGES).
+void expectBothMethodsMatch(const Case& c, Scene scene, const Image& reference, double tolerance, const std::string& label) {
+  for (Method method : {Method::Dual, Method::Afm}) {
+    scene.method = method;
+    const Image image = renderFile(fileOf(c), scene);
+    EXPECT_EQ(invalidPixels(image), 0);
+    const double error = relativeRmse(image, reference), alpha = maxAlphaDifference(image, reference);
+    std::cout << label << ", " << methodName(method) << " at final: relative RMSE " << error
+              << ", largest alpha difference " << alpha << "\n";
+    EXPECT_LT(error, tolerance) << methodName(method);
+    EXPECT_LT(alpha, 0.01) << methodName(method);
+    if (testing::Test::HasFailure() || envFlag("HAZE_SAVE_IMAGES"))
+      saveImages("reference-" + label + "-" + methodName(method), image, &reference);
+  }
+}
+
 class Reference : public testing::TestWithParam<Case> {};
 
 TEST_P(Reference, BothMethodsAtFinalMatchTheIndependentRendering) {
@@ -226,18 +244,7 @@ TEST_P(Reference, BothMethodsAtFinalMatchTheIndependentRendering) {
   const double referenceSelf = relativeRmse(coarser, reference);
   std::cout << c.name << ": the reference at twice its step is " << referenceSelf << " from it\n";
   ASSERT_LT(referenceSelf, 0.2 * c.tolerance) << "the reference is converged well past the tolerance";
-  for (Method method : {Method::Dual, Method::Afm}) {
-    scene.method = method;
-    const Image image = renderFile(fileOf(c), scene);
-    EXPECT_EQ(invalidPixels(image), 0);
-    const double error = relativeRmse(image, reference), alpha = maxAlphaDifference(image, reference);
-    std::cout << c.name << ", " << methodName(method) << " at final: relative RMSE " << error
-              << ", largest alpha difference " << alpha << "\n";
-    EXPECT_LT(error, c.tolerance) << methodName(method);
-    EXPECT_LT(alpha, 0.01) << methodName(method);
-    if (HasFailure() || envFlag("HAZE_SAVE_IMAGES"))
-      saveImages(std::string("reference-") + c.name + "-" + methodName(method), image, &reference);
-  }
+  expectBothMethodsMatch(c, scene, reference, c.tolerance, c.name);
   // The sparse layout too: its brick atlas, and the emission's own texture beside it.
   const Renderer& sparse = withLayout(VolumeLayout::Sparse);
   const Volume volume = loadVolume(fileOf(c), scene.grid, kDefaultMaxVolumeBytes, scene.emission ? scene.emission->grid : "");
@@ -285,14 +292,14 @@ nlohmann::json randomScene(std::mt19937& rng) {
   auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
   auto chance = [&](double p) { return uniform(0, 1) < p; };
   auto vec = [](const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
-  auto around = [&](double r) { return vec(glm::dvec3(uniform(-r, r), uniform(-r, r), uniform(-r, r))); };
+  auto offset = [&](double r) { return glm::dvec3(uniform(-r, r), uniform(-r, r), uniform(-r, r)); };
   auto colour = [&] { return vec(glm::dvec3(uniform(0.2, 1), uniform(0.2, 1), uniform(0.2, 1))); };
   const glm::dvec3 centre(0.3, -0.2, 0.1);
-  auto near = [&](double r) { return centre + r * glm::normalize(glm::dvec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1))); };
+  auto near = [&](double r) { return centre + r * glm::normalize(offset(1)); };
 
   nlohmann::json scene;
   scene["camera"] = {{"position", vec(near(chance(0.15) ? uniform(0, 0.4) : uniform(1.2, 4)))},
-                     {"look_at", vec(centre + glm::dvec3(uniform(-0.3, 0.3), uniform(-0.3, 0.3), uniform(-0.3, 0.3)))},
+                     {"look_at", vec(centre + offset(0.3))},
                      {"up", {0, 1, 0}},
                      {"fov_y_deg", uniform(15, 90)}};
   scene["lights"] = nlohmann::json::array();
@@ -300,13 +307,13 @@ nlohmann::json randomScene(std::mt19937& rng) {
     const double kind = uniform(0, 1);
     const glm::dvec3 position = near(chance(0.4) ? uniform(0, 0.5) : uniform(0.8, 2.5));
     if (kind < 0.35) {
-      scene["lights"].push_back({{"type", "directional"}, {"direction", around(1)}, {"color", colour()}, {"intensity", uniform(0.5, 5)}});
+      scene["lights"].push_back({{"type", "directional"}, {"direction", vec(offset(1))}, {"color", colour()}, {"intensity", uniform(0.5, 5)}});
     } else if (kind < 0.7) {
       scene["lights"].push_back({{"type", "point"}, {"position", vec(position)}, {"color", colour()}, {"intensity", uniform(0.1, 3)}});
     } else {
       const double outer = uniform(5, 80), inner = chance(0.2) ? outer : uniform(0, outer);
       scene["lights"].push_back({{"type", "spot"}, {"position", vec(position)},
-                                 {"direction", vec(centre - position + glm::dvec3(uniform(-0.5, 0.5), uniform(-0.5, 0.5), uniform(-0.5, 0.5)))},
+                                 {"direction", vec(centre - position + offset(0.5))},
                                  {"inner_deg", inner}, {"outer_deg", outer}, {"color", colour()}, {"intensity", uniform(0.5, 5)}});
     }
   }
@@ -319,7 +326,7 @@ nlohmann::json randomScene(std::mt19937& rng) {
     const glm::dvec3 high = centre + glm::dvec3(uniform(0, 0.6), uniform(0, 0.6), uniform(0, 0.6));
     scene["solids"] = {
         {{"type", "plane"}, {"point", {0, uniform(-0.9, -0.3), 0}}, {"normal", {uniform(-0.3, 0.3), 1, uniform(-0.3, 0.3)}}, {"albedo", {0.5, 0.5, 0.5}}},
-        {{"type", "sphere"}, {"center", vec(centre + glm::dvec3(uniform(-0.5, 0.5), uniform(-0.5, 0.5), uniform(-0.5, 0.5)))},
+        {{"type", "sphere"}, {"center", vec(centre + offset(0.5))},
          {"radius", uniform(0.05, 0.3)}, {"albedo", {0.7, 0.6, 0.5}}},
         {{"type", "box"}, {"min", vec(low)}, {"max", vec(high)}, {"albedo", {0.3, 0.6, 0.3}}}};
   }
@@ -370,17 +377,7 @@ TEST_P(RandomScene, BothMethodsAtFinalMatchTheReference) {
   ASSERT_TRUE(showsSomething(reference, scene)) << "four draws showed nothing";
   const double referenceSelf = relativeRmse(renderReference(fileOf(c), scene, 2 * c.stepVoxels), reference);
   std::cout << "the reference at twice its step is " << referenceSelf << " from it\n";
-  for (Method method : {Method::Dual, Method::Afm}) {
-    scene.method = method;
-    const Image image = renderFile(fileOf(c), scene);
-    EXPECT_EQ(invalidPixels(image), 0);
-    const double error = relativeRmse(image, reference), alpha = maxAlphaDifference(image, reference);
-    std::cout << methodName(method) << " at final: relative RMSE " << error << ", largest alpha difference " << alpha << "\n";
-    EXPECT_LT(error, std::max(c.tolerance, 2 * referenceSelf)) << methodName(method);
-    EXPECT_LT(alpha, 0.01) << methodName(method);
-    if (HasFailure() || envFlag("HAZE_SAVE_IMAGES"))
-      saveImages("reference-random-" + std::to_string(GetParam()) + "-" + methodName(method), image, &reference);
-  }
+  expectBothMethodsMatch(c, scene, reference, std::max(c.tolerance, 2 * referenceSelf), "random-" + std::to_string(GetParam()));
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomScene, testing::Range(1, 9));
