@@ -393,7 +393,7 @@ TEST(Stability, CameraOnTheBoundaryThinSlabAndRodEndOn) {
 // The light transmittance the maps reconstruct stays in [0, 1] (clamped) and does not rise
 // along a light ray by more than 0.05 (docs/STABILITY.md: the adaptive window aims at 0.03 at
 // its check points), on the stiff cases and every preset; the plain series of the same rays
-// rises far more, so the check tells the two apart.
+// (the seed's 16 coefficients) rises far more, so the check tells the two apart.
 TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
   GridSpec step;
   step.max = glm::ivec3(39);
@@ -434,6 +434,7 @@ TEST(Stability, LightTransmittanceDoesNotRiseAlongTheRay) {
       MapReport levels = analyseLightMap(haze.buildLightMap(gpu, scene, 0, times));
       scene.quality.map = MapKind::Dct;
       MapReport report = analyseLightMap(haze.buildLightMap(gpu, scene, 0, times));
+      scene.quality.coefficients = 16;  // the seed's
       MapReport before = analyseLightMap(plain.buildLightMap(gpu, scene, 0, times));
       std::cout << c.name << ", " << preset << ": largest rise, slices " << slices.maxRise << ", levels " << levels.maxRise << ", dct "
                 << report.maxRise << " (plain series " << before.maxRise << "), mean " << report.meanRise
