@@ -187,9 +187,9 @@ TEST(Lights, IsotropicPointLightsNeedNoQuadrature) {
 }
 
 // All lights' slices share one 3D texture (GL_MAX_3D_TEXTURE_SIZE layers, 2048 on llvmpipe), a
-// point light inside the volume six faces of it. Eight of them at `final` (100 slices, 4800
-// layers) render with as many slices as fit, off the knots: on llvmpipe 2048 / 48 faces is 42,
-// so 40, a multiple of 4. A count named by the scene that does not fit is refused instead,
+// point light inside the volume six faces of it. Eight of them at `final` (96 slices, 4608
+// layers) render with as many slices as fit among the counts the map takes (validSliceCount):
+// on llvmpipe 2048 / 48 faces is 42, so 40. A count named by the scene that does not fit is refused instead,
 // naming `lights`.
 TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
