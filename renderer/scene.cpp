@@ -303,9 +303,9 @@ int cubeFaceSize(const Quality& q) {
 // Chosen from the error-versus-time study (docs/ERROR_VS_TIME.md): the view steps dominate
 // the error, maps beyond 256 texels and light steps beyond 128 barely matter at preview.
 Quality qualityPreset(const std::string& name, const std::string& field) {
-  if (name == "draft") return {"draft", 128, 32, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2, 1, 64};
-  if (name == "preview") return {"preview", 512, 68, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4, 1, 256};
-  if (name == "final") return {"final", 512, 96, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1, 512};
+  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2, 1, 64};
+  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4, 1, 256};
+  if (name == "final") return {"final", 512, 100, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1, 512};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
 

@@ -72,16 +72,10 @@ constexpr MapKind kMapKinds[] = {MapKind::Levels, MapKind::Slices, MapKind::Dct}
 constexpr int kWarpSegments = 7;
 constexpr int kKnotLayers = (kWarpSegments + 1) / 4;
 static_assert((kWarpSegments + 1) % 4 == 0, "the knots K_0 .. K_W fill whole RGBA layers");
-// A count of slices that the slices map takes when it chooses its own: a multiple of 4 that
-// puts the last inner knot, K_(W-1), within a seventh of a slice step of the middle between two
-// slices, that is (S - 1) mod W = 3 or 4. A ray that leaves the medium short of TAU_CUT gains
-// most of its last segment's share just past K_(W-1), then a thin tail; a slice on or next to
-// that knot interpolates the rise on one side only, so the map leaks light (docs/RENDERING.md,
-// "Slices": the dense cloud seen toward the sun at `final`, 1.47% at 100 slices, 0.74% at 96).
-constexpr bool validSliceCount(int s) {
-  const int r = (s - 1) % kWarpSegments;
-  return s % 4 == 0 && (2 * r == kWarpSegments - 1 || 2 * r == kWarpSegments + 1);
-}
+// A count of slices that the slices map takes when it chooses its own: a multiple of 4 whose
+// S - 1 is no multiple of the warp segments, which would put slices on the knots
+// (docs/RENDERING.md, "Slices": 64 measured 0.98% where 60 measured 0.75%).
+constexpr bool validSliceCount(int s) { return s % 4 == 0 && (s - 1) % kWarpSegments != 0; }
 
 // Values come from qualityPreset, the one table of presets.
 struct Quality {

@@ -40,11 +40,14 @@ void storeSlice(int k, float tau) {
   imageStore(sliceImage, ivec3(texel.xy, texel.z * SLICES + k), vec4(min(levelOf(tau), lastLevel)));
 }
 
-// The depth of slice k: equal steps of u, through the warp.
+// The depth of slice k: equal steps of u, through the warp. Its segment is the last i whose
+// knot lies at or below it (slices.glsl, knotSlice): i (S - 1) <= k W, but K_(W-1) half a step
+// past the slice below its share.
 float sliceDepth(int k) {
-  float u = float(k) / float(SLICES - 1) * float(WARP_SEGMENTS);
-  int segment = min(int(u), WARP_SEGMENTS - 1);
-  return mix(warp[segment], warp[segment + 1], u - float(segment));
+  int segment = min(k * WARP_SEGMENTS / (SLICES - 1), WARP_SEGMENTS - 1);
+  if (float(k) < knotSlice(segment)) segment -= 1;
+  float start = knotSlice(segment);
+  return mix(warp[segment], warp[segment + 1], (float(k) - start) / (knotSlice(segment + 1) - start));
 }
 
 // Pass 1: where tau reaches the warp knots' levels; pass 2: tau at each slice. tau is linear

@@ -59,6 +59,36 @@ TEST_P(AfmAgainstDual, RelativeRmseWithinTolerance) {
   if (HasFailure() || envFlag("HAZE_SAVE_IMAGES")) saveImages(name, afm, &dual);
 }
 
+// The lit rim of a dense cloud seen toward the sun is light whose rays left the cloud short of
+// TAU_CUT: each gains most of its last warp segment's share just past the segment's first
+// knot, K_6, then a thin tail. K_6 sits midway between two slices (shaders/slices.glsl,
+// knotSlice), so every slice count reads that rise alike. At its equal share of u (until the
+// sixteenth session) a slice on or next to it read the rise on one side only and leaked
+// light: at 640x360, 3.2% at 56 slices and 4.1% at 64 against 1.7% at 60 (docs/RENDERING.md,
+// "Slices").
+TEST(Slices, EveryCountReadsTheLitRimAlike) {
+  Scene scene = parseSceneText(R"({"volume": "v",
+      "camera": {"position": [90.25, -35.99, 18.32], "look_at": [19.5, 19.5, 29.5], "up": [0, 1, 0], "fov_y_deg": 31.4},
+      "lights": [{"type": "directional", "direction": [0.592, -0.483, -0.493], "intensity": 4}],
+      "medium": {"density_scale": 84, "anisotropy": 0.75}, "quality": "preview", "output": {"width": 160, "height": 90}})");
+  const auto file = dataDir() / "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb";
+  Scene fine = scene;
+  fine.method = Method::Dual;
+  fine.quality.lightSteps = fine.quality.viewSteps = 512;
+  const Image reference = renderFile(file, fine);
+  double lowest = 1, highest = 0;
+  for (int slices : {56, 60, 64, 68}) {
+    scene.quality.coefficients = slices;
+    scene.quality.coefficientsGiven = true;
+    const double error = relativeRmse(renderFile(file, scene), reference);
+    std::cout << slices << " slices: relative RMSE against dual at 512 steps " << error << "\n";
+    lowest = std::min(lowest, error);
+    highest = std::max(highest, error);
+  }
+  EXPECT_LT(highest, 0.03);
+  EXPECT_LT(highest, 1.2 * lowest);
+}
+
 INSTANTIATE_TEST_SUITE_P(
     RealVolumes, AfmAgainstDual,
     testing::Values(RealCase{"ImageEngine_cortex_smoke.vdb", 1.0, LightType::Directional, 0.010},
@@ -187,9 +217,9 @@ TEST(Lights, IsotropicPointLightsNeedNoQuadrature) {
 }
 
 // All lights' slices share one 3D texture (GL_MAX_3D_TEXTURE_SIZE layers, 2048 on llvmpipe), a
-// point light inside the volume six faces of it. Eight of them at `final` (96 slices, 4608
-// layers) render with as many slices as fit among the counts the map takes (validSliceCount):
-// on llvmpipe 2048 / 48 faces is 42, so 40. A count named by the scene that does not fit is refused instead,
+// point light inside the volume six faces of it. Eight of them at `final` (100 slices, 4800
+// layers) render with as many slices as fit, off the knots: on llvmpipe 2048 / 48 faces is 42,
+// so 40, a multiple of 4. A count named by the scene that does not fit is refused instead,
 // naming `lights`.
 TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");

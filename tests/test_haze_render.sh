@@ -28,7 +28,7 @@ import json, sys
 s = json.load(open(sys.argv[1]))
 assert s["method"] == "afm" and s["image"] == {"width": 64, "height": 36, "format": "png"}, s
 assert {"light_map_0", "shadow_map_0", "camera"} <= set(s["passes"]), s["passes"]
-assert s["quality"]["preset"] == "draft" and s["quality"]["coefficients"] == 32, s["quality"]
+assert s["quality"]["preset"] == "draft" and s["quality"]["coefficients"] == 24, s["quality"]
 PY
 
 "$render" "$work/scenes/torus.json" -o "$work/cmp.png" --stats --compare-dual >"$work/compare.json"

@@ -73,14 +73,14 @@ TEST(Scene, MapSizeFollowsTheViewStepsUnlessGiven) {
   EXPECT_EQ(mapSize(R"({"view_steps": 1999, "samples_per_lookup": 2})"), 1000);
   EXPECT_EQ(mapSize(R"({"view_steps": 4096})"), Limits::kMaxMapSize);
   EXPECT_EQ(mapSize(R"({"view_steps": 1000, "map_size": 64})"), 64);
-  // Eight point lights, each counted as a cube map: 48 faces of 172 bytes a texel at preview
-  // (68 slices, knots, shadow) fit 360 texels a side in a gigabyte, below preview's own 512;
-  // of 100 bytes at draft (32 slices), 472.
+  // Eight point lights, each counted as a cube map: 48 faces of 148 bytes a texel at preview
+  // (56 slices, knots, shadow) fit 388 texels a side in a gigabyte, below preview's own 512;
+  // of 84 bytes at draft (24 slices), 516.
   std::string points = R"("lights": [)";
   for (int i = 0; i < Limits::kMaxLights; ++i) points += std::string(i ? ", " : "") + R"({"type": "point", "position": [0, 0, 0]})";
   points += "], ";
   EXPECT_EQ(mapSize(R"({"view_steps": 4096})", points), qualityPreset("preview").mapSize);
-  EXPECT_EQ(mapSize(R"({"preset": "draft", "view_steps": 4096})", points), 472);
+  EXPECT_EQ(mapSize(R"({"preset": "draft", "view_steps": 4096})", points), 516);
 }
 
 // A cube map's faces (a point or spot light inside or around the volume) take the preset's cube
@@ -103,27 +103,22 @@ TEST(Scene, CubeMapsTakeThePresetsCubeSizeUnlessGiven) {
 }
 
 // A slices map whose scene gives no coefficients stores at least one slice for every 8 light
-// steps, so more light steps converge along the map's rays; the count takes only those that
-// put the last inner warp knot near the middle between two slices ((S - 1) mod 7 = 3 or 4), as
-// every preset's does, and is never below its preset's (the renderer lowers it to fit one
-// render: Lights.SlicesLeftToThePresetFitEightCubeMaps). Given coefficients, and other maps,
-// stay as given.
+// steps, so more light steps converge along the map's rays; the count skips those where S - 1
+// is a multiple of the 7 warp segments, and is never below its preset's (the renderer lowers
+// it to fit one render: Lights.SlicesLeftToThePresetFitEightCubeMaps). Given coefficients, and
+// other maps, stay as given.
 TEST(Scene, SlicesFollowTheLightStepsUnlessGiven) {
   auto slices = [](const std::string& quality, const std::string& lights = "") {
     return parseSceneText(R"({"volume": "a", )" + lights + R"("quality": )" + quality + "}").quality.coefficients;
   };
-  for (const char* preset : {"draft", "preview", "final"}) {
+  for (const char* preset : {"draft", "preview", "final"})
     EXPECT_EQ(slices(std::string(R"({"preset": ")") + preset + R"("})"), qualityPreset(preset).coefficients) << preset;
-    EXPECT_TRUE(validSliceCount(qualityPreset(preset).coefficients)) << preset;
-  }
-  for (int s : {12, 32, 40, 60, 68, 88, 96, 116, 124}) EXPECT_TRUE(validSliceCount(s)) << s;
-  for (int s : {24, 56, 64, 100, 128}) EXPECT_FALSE(validSliceCount(s)) << s;
-  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 128})"), qualityPreset("draft").coefficients);  // 16 < 32
-  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 384})"), 60);  // 48, 52 and 56 sit K_6 near a slice
-  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 512})"), 68);
-  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 640})"), 88);
-  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024})"), 124);  // the largest within 128
-  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 4096})"), 124);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 128})"), qualityPreset("draft").coefficients);  // 16 < 24
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 256})"), 32);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 384})"), 48);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 512})"), 68);  // 64 - 1 = 63 = 9 x 7
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024})"), 128);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 4096})"), Limits::kMaxCoefficients);
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024, "coefficients": 16})"), 16);
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024, "map": "levels"})"), qualityPreset("draft").coefficients);
   auto given = [](const std::string& quality) {
@@ -147,7 +142,7 @@ TEST(Scene, MissingQualityIsThePreviewPresetsValues) {
     EXPECT_EQ(q.map, MapKind::Slices);
   }
   EXPECT_EQ(qualityPreset("preview").mapSize, 512);
-  EXPECT_EQ(qualityPreset("preview").coefficients, 68);
+  EXPECT_EQ(qualityPreset("preview").coefficients, 56);
   EXPECT_EQ(qualityPreset("preview").viewSteps, 192);
   EXPECT_EQ(qualityPreset("preview").samplesPerLookup, 1);
 }
