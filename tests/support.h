@@ -47,4 +47,8 @@ void saveImages(const std::string& name, const Image& actual, const Image* expec
 // True when the environment variable is set to 1.
 bool envFlag(const char* name);
 
+// The camera, lights and medium keys of bench/scenes/dense_cloud_toward_the_sun.json (the thin
+// cloud at density scale 84, seen nearly into its sun): the slices map's weakest scene.
+extern const char* const kDenseCloudTowardTheSun;
+
 }  // namespace haze::test

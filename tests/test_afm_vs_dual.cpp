@@ -67,10 +67,8 @@ TEST_P(AfmAgainstDual, RelativeRmseWithinTolerance) {
 // light: at 640x360, 3.2% at 56 slices and 4.1% at 64 against 1.7% at 60 (docs/RENDERING.md,
 // "Slices").
 TEST(Slices, EveryCountReadsTheLitRimAlike) {
-  Scene scene = parseSceneText(R"({"volume": "v",
-      "camera": {"position": [90.25, -35.99, 18.32], "look_at": [19.5, 19.5, 29.5], "up": [0, 1, 0], "fov_y_deg": 31.4},
-      "lights": [{"type": "directional", "direction": [0.592, -0.483, -0.493], "intensity": 4}],
-      "medium": {"density_scale": 84, "anisotropy": 0.75}, "quality": "preview", "output": {"width": 160, "height": 90}})");
+  Scene scene = parseSceneText(std::string(R"({"volume": "v", )") + kDenseCloudTowardTheSun +
+                               R"(, "quality": "preview", "output": {"width": 160, "height": 90}})");
   const auto file = dataDir() / "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb";
   Scene fine = scene;
   fine.method = Method::Dual;

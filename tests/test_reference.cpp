@@ -190,10 +190,7 @@ std::vector<Case> cases() {
           "medium": {"density_scale": 20, "anisotropy": 0.2}, "background": [0.1, 0.1, 0.1])",
        0.01, false, 0.5},
       {"real-dense-cloud-toward-the-sun", "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb",
-       R"("camera": {"position": [90.25, -35.99, 18.32], "look_at": [19.5, 19.5, 29.5], "up": [0, 1, 0], "fov_y_deg": 31.4},
-          "lights": [{"type": "directional", "direction": [0.592, -0.483, -0.493], "intensity": 4}],
-          "medium": {"density_scale": 84, "anisotropy": 0.75})",
-       0.01, false, 0.1},  // bench/scenes/dense_cloud_toward_the_sun.json: the lit rim, light that left the cloud short of TAU_CUT
+       kDenseCloudTowardTheSun, 0.01, false, 0.1},  // the lit rim: light that left the cloud short of TAU_CUT
       {"real-block-of-active-tiles", "Housz_HSim_writer.vdb",
        R"("lights": [{"type": "directional", "direction": [-0.6, -1, -0.3], "intensity": 3}], "medium": {"density_scale": 0.05})",
        0.01, false, 0.5},
