@@ -41,6 +41,50 @@ void marchAndFill(GLuint program, int size, int faces) {
   }
 }
 
+// A point or spot light's perspective map: one frustum aimed at the box when all of it lies
+// within 2.5 x tan of the axis, else a cube of six 90-degree faces around the light. A spot
+// whose cone is narrower than that (tan of outer_deg within 2.5, and within the box's frustum
+// where there is one) gets a frustum around its cone instead, since its light reaches nothing
+// outside it: a spot inside the box builds one face, not six, and a narrow one only the
+// texels its beam covers. The cone's map keeps the texels as fine (in angle) as those of the
+// map it replaces, so it costs less at the same accuracy; a named map_size applies as it is.
+struct Perspective {
+  glm::dmat3 rotation{1.0};  // lightFromLocal's rotation: +z along the frustum's axis
+  double tanHalf = 1.0;      // of the frustum's half-angle, margin included
+  int size = 0;              // texels a side of each face
+  bool cube = false;
+  bool cone = false;         // the frustum is the spot's cone
+};
+
+Perspective fitPerspective(const Light& light, const GpuVolume& volume, const Quality& quality) {
+  const glm::dvec3 lightPos = light.position - volume.originWorld;
+  // A margin of two texels keeps the box (or the cone) inside the map's edge.
+  auto withMargin = [](double tanHalf, int size) { return tanHalf * (1.0 + 4.0 / size) + 1e-9; };
+  Perspective fit;
+  glm::dvec3 axis = -lightPos;
+  fit.cube = glm::length(axis) < 1e-9 * volume.diagonalWorld;
+  double tanHalf = 0;
+  if (!fit.cube) {
+    fit.rotation = frameAlong(glm::normalize(axis));
+    for (const auto& p : volume.cornersLocal) {
+      glm::dvec3 q = fit.rotation * (p - lightPos);
+      if (q.z <= 0.2 * glm::length(q)) { fit.cube = true; break; }
+      tanHalf = std::max({tanHalf, std::abs(q.x / q.z), std::abs(q.y / q.z)});
+    }
+    fit.cube = fit.cube || tanHalf > 2.5;
+  }
+  fit.size = fit.cube ? cubeFaceSize(quality) : quality.mapSize;
+  fit.tanHalf = fit.cube ? 1.0 : withMargin(tanHalf, fit.size);
+  if (fit.cube) fit.rotation = glm::dmat3(1.0);
+  if (light.type != LightType::Spot) return fit;
+  const double tanCone = std::tan(glm::radians(light.outerDeg)), coneAtFitSize = withMargin(tanCone, fit.size);
+  if (!(coneAtFitSize <= 2.5 && (fit.cube || coneAtFitSize < fit.tanHalf))) return fit;
+  int size = quality.mapSize;
+  if (!quality.mapSizeGiven)
+    size = std::clamp(int(std::ceil(fit.size * tanCone / fit.tanHalf)), Limits::kMinMapSize, fit.size);
+  return Perspective{frameAlong(glm::normalize(light.direction)), withMargin(tanCone, size), size, false, true};
+}
+
 // Fits the light's map to the medium box and the finite solids.
 void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, const Scene& scene) {
   std::vector<glm::dvec3> points = volume.cornersLocal;
@@ -72,44 +116,26 @@ void fitProjection(LightGpu& g, const Light& light, const GpuVolume& volume, con
     g.map.x = float(lo.z - 1e-3 * (hi.z - lo.z) - 1e-6 * volume.diagonalWorld);
     g.map.w = float((hi.z - g.map.x) * (1 + 1e-3) + 1e-6 * volume.diagonalWorld);
     g.params.z = 0;
+    g.map.y = float(scene.quality.mapSize);
   } else {
-    // One frustum aimed at the box when it fits comfortably, else a cube around the light.
-    glm::dvec3 axis = -lightPos;
-    bool cube = glm::length(axis) < 1e-9 * volume.diagonalWorld;
-    double tanHalf = 0;
-    glm::dmat3 rotation(1.0);
-    if (!cube) {
-      rotation = frameAlong(glm::normalize(axis));
-      for (const auto& p : volume.cornersLocal) {
-        glm::dvec3 q = rotation * (p - lightPos);
-        if (q.z <= 0.2 * glm::length(q)) { cube = true; break; }
-        tanHalf = std::max({tanHalf, std::abs(q.x / q.z), std::abs(q.y / q.z)});
-      }
-      cube = cube || tanHalf > 2.5;
-    }
-    if (cube) {
-      rotation = glm::dmat3(1.0);
-      tanHalf = 1.0;
-    } else {
-      tanHalf = tanHalf * (1.0 + 4.0 / scene.quality.mapSize) + 1e-9;
-    }
-    g.lightFromLocal = glm::mat4(glm::dmat4(rotation) * glm::translate(glm::dmat4(1.0), -lightPos));
+    const Perspective fit = fitPerspective(light, volume, scene.quality);
+    g.lightFromLocal = glm::mat4(glm::dmat4(fit.rotation) * glm::translate(glm::dmat4(1.0), -lightPos));
     double farthest = 0;
     for (const auto& p : volume.cornersLocal) farthest = std::max(farthest, glm::length(p - lightPos));
     g.map.w = float(farthest * (1 + 1e-3) + 1e-6 * volume.diagonalWorld);
-    g.params.y = cube ? 6.0f : 1.0f;
+    g.params.y = fit.cube ? 6.0f : 1.0f;
     g.params.z = 1;
-    g.params.w = float(tanHalf);
+    g.params.w = float(fit.tanHalf);
+    g.map.y = float(fit.size);
   }
   g.localFromLight = glm::inverse(g.lightFromLocal);
-  g.map.y = float(g.params.y == 6.0f ? cubeFaceSize(scene.quality) : scene.quality.mapSize);
 }
 
 }  // namespace
 
 using namespace pass;
 
-std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int index) {
+std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int index, const GpuVolume& volume) {
   const Light& l = scene.lights.at(index);
   std::string key = volumeKey + "|grid=" + scene.grid;
   char buffer[512];
@@ -118,14 +144,19 @@ std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int in
     std::snprintf(b, sizeof b, "%.17g,%.17g,%.17g", v.x, v.y, v.z);
     return std::string(b);
   };
-  // Spot angles, colour and intensity are applied in the camera pass: not part of the map. A
-  // point or spot light's map is a frustum or a cube, as the volume's box decides: both sizes.
+  // Colour and intensity are applied in the camera pass: not part of the map, nor is a spot's
+  // cone unless its map is fitted to it (fitPerspective). A point or spot light's map is a
+  // frustum or a cube, as the volume's box decides: both sizes.
   const Quality& q = scene.quality;
   const int cubeSize = l.type == LightType::Directional ? 0 : cubeFaceSize(q);
   std::snprintf(buffer, sizeof buffer, "|light=%d|sigma=%.17g|map=%s,%d,%d,%d,%d", int(l.type), scene.densityScale,
                 mapKindName(q.map), q.mapSize, cubeSize, q.coefficients, q.lightSteps);
   key += buffer;
   key += l.type == LightType::Directional ? "|dir=" + v3(l.direction) : "|pos=" + v3(l.position);
+  if (l.type == LightType::Spot && fitPerspective(l, volume, q).cone) {
+    std::snprintf(buffer, sizeof buffer, "|cone=%.17g,", l.outerDeg);
+    key += buffer + v3(l.direction);
+  }
   for (const Solid& s : scene.solids) {
     std::snprintf(buffer, sizeof buffer, "|solid=%d,%.17g", int(s.type), s.radius);
     key += buffer + v3(s.a) + ";" + v3(s.b);

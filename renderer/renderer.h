@@ -143,9 +143,10 @@ struct LightMap {
   std::uint64_t bytes = 0;
 };
 
-// Everything that changes light `index`'s map, as a string, prefixed by `volumeKey`. The
-// renderer's tuning is left out: a server renders with the defaults only.
-std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int index);
+// Everything that changes light `index`'s map, as a string, prefixed by `volumeKey`, the key of
+// `volume` (whose box decides whether a spot's map follows its cone). The renderer's tuning is
+// left out: a server renders with the defaults only.
+std::string lightMapKey(const std::string& volumeKey, const Scene& scene, int index, const GpuVolume& volume);
 
 // How well a built map behaves, from its coefficients read back and reconstructed on the CPU
 // along every texel's ray (at 65 points over [Kstart, Kcut]), as the camera pass does.

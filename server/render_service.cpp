@@ -156,12 +156,13 @@ RenderResult RenderService::render(const Scene& requested) {
   if (scene.method == Method::Afm) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
       // A map depends on its level's voxels.
-      const std::string key = lightMapKey(scene.volume + "|level " + std::to_string(resident.plan.maps[i]), scene, int(i));
+      const GpuVolume& mapVolume = *resident.levels.at(resident.plan.maps[i]);
+      const std::string key =
+          lightMapKey(scene.volume + "|level " + std::to_string(resident.plan.maps[i]), scene, int(i), mapVolume);
       auto it = maps_.begin();
       while (it != maps_.end() && it->key != key) ++it;
       if (it == maps_.end()) {
         result.afmCacheHit = false;
-        const GpuVolume& mapVolume = *resident.levels.at(resident.plan.maps[i]);
         it = maps_.insert(maps_.begin(), {key, renderer_->buildLightMap(mapVolume, scene, int(i), result.times)});
       } else {
         maps_.splice(maps_.begin(), maps_, it);  // most recently used; list nodes never move

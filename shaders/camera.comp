@@ -173,6 +173,18 @@ float mapOpticalDepth(int i, vec3 uvFace, float s) {
 }
 #endif
 
+// Where light i's perspective map reads x; false behind the light. Beyond a frustum's sides a
+// lookup reads the frustum's edge texels (stackCoord clamps). A frustum aimed at the box has
+// only rays that miss the box there, so that reads 0, as outside the map; a spot's frustum
+// around its cone (fitPerspective in renderer/light_map.cpp) has medium but no light beyond
+// its sides, and a view step across its edge then takes the light's optical depth between two
+// lookups that both follow the medium, not between one of them and 0.
+bool perspectiveMapCoord(int i, vec3 x, out vec3 uvFace, out float s) {
+  float texelWorld;
+  if (mapCoord(lights[i], x, uvFace, s, texelWorld)) return true;
+  return lights[i].params.y == 1.0 && (lights[i].lightFromLocal * vec4(x, 1.0)).z > 0.0;
+}
+
 // Optical depth from x toward light i, read from its map (0 outside it).
 float lightOpticalDepth(int i, vec3 x) {
   vec3 uvFace;
@@ -334,10 +346,10 @@ float mapStandIn(int i, vec3 uvFace, float depth) {
 float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s) {
 #ifdef METHOD_AFM
   vec3 c = sunMapAt0[i] + s * sunMapPerS[i], uvFace = vec3(c.xy, lights[i].position.w);
-  float depth = c.z, texelWorld;
+  float depth = c.z;
   bool inMap = all(greaterThanEqual(c.xy, vec2(0.0))) && all(lessThanEqual(c.xy, vec2(1.0)));
 #ifdef LOCAL_LIGHTS
-  if (lights[i].params.z != 0.0) inMap = mapCoord(lights[i], entry + s * dir, uvFace, depth, texelWorld);
+  if (lights[i].params.z != 0.0) inMap = perspectiveMapCoord(i, entry + s * dir, uvFace, depth);
 #endif
 #ifdef MAP_STAND_IN
   return inMap ? mapStandIn(i, uvFace, depth) : 0.0;
@@ -453,7 +465,22 @@ void main() {
   vec3 ov = (voxelFromLocal * vec4(entry, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * dir;
   const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
-  const float opaque = earlyStop == 1 ? 1e-4 : 0.0;
+  // Opaque: what is left of the ray, at most viewT albedo p E from a sun, adds under 1e-4 of
+  // that. A point or spot light that the ray passes at r gives up to E / r^2 past any view
+  // transmittance (a light deep in a dense medium still shows through it), so such a ray stops
+  // only where what is left is as small as a sun's of E at the box's diagonal: (r / diagonal)^2
+  // times the threshold, and never where it passes through the light.
+  const float opaqueForSuns = earlyStop == 1 ? 1e-4 : 0.0;
+  float opaque = opaqueForSuns;
+#ifdef LOCAL_LIGHTS
+  const float diagonal = 1e5 * sceneEpsilon;
+  for (int i = 0; i < LIGHT_COUNT; ++i)
+    if (int(lights[i].radiance.w) != 0) {
+      vec3 rel = lights[i].position.xyz - entry;
+      float r = length(rel - clamp(dot(rel, dir), 0.0, sEnd) * dir) / diagonal;
+      opaque = min(opaque, opaqueForSuns * r * r);
+    }
+#endif
   uint sampleCount = 0u, skipCount = 0u;
   float stepCap = viewStepWorld;  // the sub-step, below the view step after an optically thick one
   for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > opaque; ++iteration) {
@@ -576,7 +603,7 @@ void main() {
       float distance;
       vec3 E = lightArrival(i, x, toLight, distance);
       float cosine = max(0.0, dot(n, toLight));
-      if (cosine == 0.0) continue;
+      if (cosine == 0.0 || E == vec3(0.0)) continue;  // facing away, or outside a spot's cone
       float visibility = lightVisibility(i, x, n, toLight, distance);
       if (visibility == 0.0) continue;
       shaded += E * cosine * exp(-lightOpticalDepth(i, x + n * sceneEpsilon * 10.0));

@@ -1,5 +1,8 @@
 // What a scene does not need does not run, checked from the pass list and the march counts,
 // and leaving it out does not change the image.
+#include <cmath>
+#include <iostream>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "support.h"
@@ -177,6 +180,46 @@ TEST(LeaveOut, EachMapIsOnlyAsLargeAsTheQualityAsks) {
 
 namespace haze::test {
 namespace {
+
+// A spot's map covers its cone, not the box: inside the box a spot of up to 68 degrees builds
+// one face around its axis where a point light builds six, and its image agrees with dual's
+// as a point light's does.
+TEST(LeaveOut, ASpotsMapCoversOnlyItsCone) {
+  Volume volume = loadVolume(twoBlobs());
+  GpuVolume gpu = renderer().upload(volume);
+  Scene scene = small();
+  Light spot;
+  spot.type = LightType::Spot;
+  spot.position = glm::dvec3(0.5);  // the box's centre: a point light there needs a cube map
+  spot.direction = glm::normalize(glm::dvec3(-1));  // at the blob around voxel 10
+  spot.outerDeg = 35;
+  spot.innerDeg = 25;
+  spot.intensity = 2;
+  scene.lights = {spot};
+  auto facesOf = [&](const Scene& s) {
+    PassTimes times;
+    return renderer().buildLightMap(gpu, s, 0, times).projection.params;
+  };
+  PassTimes times;
+  const LightGpu cone = renderer().buildLightMap(gpu, scene, 0, times).projection;
+  EXPECT_EQ(cone.params.y, 1.0f) << "one face";
+  // As fine in angle as the cube's faces (90 degrees wide) it replaces.
+  const double tan35 = std::tan(glm::radians(35.0));
+  EXPECT_EQ(cone.map.y, std::ceil(cubeFaceSize(scene.quality) * tan35));
+  EXPECT_NEAR(cone.params.w, tan35 * (1 + 4.0 / cone.map.y), 1e-5) << "the cone's tan";
+  Scene wide = scene;
+  wide.lights[0].outerDeg = 75;  // tan 3.7: wider than a frustum holds
+  EXPECT_EQ(facesOf(wide).y, 6.0f);
+  Scene point = scene;
+  point.lights[0].type = LightType::Point;
+  EXPECT_EQ(facesOf(point).y, 6.0f);
+
+  Scene dual = scene;
+  dual.method = Method::Dual;
+  const double error = relativeRmse(render(renderer(), gpu, scene).image, render(renderer(), gpu, dual).image);
+  std::cout << "a spot inside the box through its one-face map, afm against dual at draft: " << error << "\n";
+  EXPECT_LT(error, 0.01);  // measured 0.38% on llvmpipe
+}
 
 // A fire with emission and no lights: no light pass, and the image is the emission alone;
 // the same volume without `emission` renders black (nothing lights it).

@@ -147,6 +147,20 @@ std::vector<Case> cases() {
                                      "outer_deg": 40, "color": [0.5, 0.8, 1], "intensity": 0.4}],
           "medium": {"density_scale": 1.5, "anisotropy": 0.3})",
        0.01},
+      // Seen through the cloud at density scale 16, the light lies past where the view is
+      // opaque (T < 1e-4), yet the pixels whose rays pass it gather E / r^2 from it: the early
+      // stop dropped them (37% off in both methods, and further off with more steps).
+      {"point-light-deep-in-a-dense-cloud-seen-through-it", "",
+       R"("camera": {"position": [0.76, 1.37, 0.36], "look_at": [0.54, -0.37, 0.28], "up": [0, 1, 0], "fov_y_deg": 27},
+          "lights": [{"type": "point", "position": [0.272, -0.2, 0.358], "color": [0.46, 0.53, 0.52], "intensity": 4.7}],
+          "medium": {"density_scale": 16.4, "albedo": [0.59, 0.14, 0.8], "anisotropy": -0.41})",
+       0.01, false, 0.1},
+      // A spot of 4 degrees from outside the cloud: its map is a frustum around its cone.
+      {"narrow-spot-from-outside", "",
+       kCloudCamera + R"("lights": [{"type": "spot", "position": [1.4, 1.6, -0.6], "direction": [-1.1, -1.8, 0.7], "inner_deg": 2.5,
+                                     "outer_deg": 4, "intensity": 60}],
+          "medium": {"density_scale": 3, "anisotropy": 0.2})",
+       0.01},
       {"plane-through-the-cloud-two-suns", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.2, -1, -0.6], "intensity": 2},
                                     {"type": "directional", "direction": [0.8, -0.3, -0.5], "color": [1, 0.5, 0.3], "intensity": 1}],

@@ -1,4 +1,6 @@
 // Scene JSON: defaults, and refusals that name the field.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "error.h"
@@ -239,26 +241,53 @@ TEST(Scene, MessagesSayWhatIsAllowed) {
   }
 }
 
+// The medium box [-half, half]^3 as the map projections see it (no textures: keys only).
+GpuVolume boxVolume(double half) {
+  GpuVolume volume;
+  for (int i = 0; i < 8; ++i) volume.cornersLocal.push_back({i & 1 ? half : -half, i & 2 ? half : -half, i & 4 ? half : -half});
+  volume.diagonalWorld = 2 * half * std::sqrt(3.0);
+  return volume;
+}
+
 TEST(Scene, LightMapKeyHoldsWhatChangesTheMapAndNothingElse) {
+  // A spot just outside the box, whose map follows its 30-degree cone: the box would need a cube.
   const Scene base = parseSceneText(R"({"volume": "a",
       "lights": [{"type": "spot", "position": [1, 2, 3], "direction": [0, -1, 0]}],
       "solids": [{"type": "sphere", "center": [0, 0, 0], "radius": 1}]})");
-  const std::string key = lightMapKey("vol", base, 0);
+  const GpuVolume volume = boxVolume(2.5);
+  const std::string key = lightMapKey("vol", base, 0, volume);
   auto keyAfter = [&](auto change) {
     Scene s = base;
     change(s);
-    return lightMapKey("vol", s, 0);
+    return lightMapKey("vol", s, 0, volume);
   };
-  // Camera, light colour and intensity, spot cone, albedo, anisotropy, background, output,
-  // method and view steps are applied in the camera pass: the same map.
+  // Camera, light colour and intensity, a spot's inner angle, albedo, anisotropy, background,
+  // output, method and view steps are applied in the camera pass: the same map.
   EXPECT_EQ(key, keyAfter([](Scene& s) { s.camera = Camera{}; }));
   EXPECT_EQ(key, keyAfter([](Scene& s) { s.lights[0].color = {1, 0, 0}; s.lights[0].intensity = 9; }));
-  EXPECT_EQ(key, keyAfter([](Scene& s) { s.lights[0].outerDeg = 45; s.lights[0].innerDeg = 5; }));
+  EXPECT_EQ(key, keyAfter([](Scene& s) { s.lights[0].innerDeg = 5; }));
+  // The cone this spot's map is fitted to.
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.lights[0].outerDeg = 45; }));
+  EXPECT_NE(key, keyAfter([](Scene& s) { s.lights[0].direction = glm::normalize(glm::dvec3(0.1, -1, 0)); }));
+  // A spot wider than a frustum can hold (tan 2.5), or far enough off for the box's frustum to
+  // be the narrower, keeps the map aimed at the box: its cone changes nothing there.
+  auto coneChangesKey = [&](glm::dvec3 position, double outer) {
+    Scene s = base;
+    s.lights[0].position = position;
+    s.lights[0].outerDeg = outer;
+    const std::string before = lightMapKey("vol", s, 0, volume);
+    s.lights[0].outerDeg = outer - 1;
+    s.lights[0].direction = glm::normalize(glm::dvec3(0.1, -1, 0));
+    return before != lightMapKey("vol", s, 0, volume);
+  };
+  EXPECT_FALSE(coneChangesKey({1, 2, 3}, 75));
+  EXPECT_FALSE(coneChangesKey({1, 40, 3}, 30));
+  EXPECT_TRUE(coneChangesKey({1, 40, 3}, 2));
   EXPECT_EQ(key, keyAfter([](Scene& s) { s.albedo = {0.1, 0.2, 0.3}; s.anisotropy = 0.5; }));
   EXPECT_EQ(key, keyAfter([](Scene& s) { s.background = {1, 1, 1}; s.output.width = 7; s.quality.viewSteps = 9; }));
   EXPECT_EQ(key, keyAfter([](Scene& s) { s.solids[0].albedo = {1, 0, 0}; }));
   // Everything that changes the map: a different key.
-  EXPECT_NE(key, lightMapKey("other", base, 0));
+  EXPECT_NE(key, lightMapKey("other", base, 0, volume));
   EXPECT_NE(key, keyAfter([](Scene& s) { s.grid = "heat"; }));
   EXPECT_NE(key, keyAfter([](Scene& s) { s.lights[0].position.x += 1e-9; }));
   EXPECT_NE(key, keyAfter([](Scene& s) { s.lights[0].type = LightType::Point; }));
@@ -276,8 +305,8 @@ TEST(Scene, LightMapKeyHoldsWhatChangesTheMapAndNothingElse) {
   sun.lights[0] = defaultLight();
   Scene sunFiner = sun;
   sunFiner.quality.viewSteps = sun.quality.cubeMapSize + 44;
-  EXPECT_EQ(lightMapKey("vol", sun, 0), lightMapKey("vol", sunFiner, 0));
-  EXPECT_NE(lightMapKey("vol", sun, 0), keyAfter([](Scene& s) {
+  EXPECT_EQ(lightMapKey("vol", sun, 0, volume), lightMapKey("vol", sunFiner, 0, volume));
+  EXPECT_NE(lightMapKey("vol", sun, 0, volume), keyAfter([](Scene& s) {
               s.lights[0] = defaultLight();
               s.lights[0].direction = glm::normalize(glm::dvec3(1, -1, 0));
             }));
