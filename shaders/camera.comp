@@ -409,6 +409,27 @@ uniform int firstChunk, lastChunk;
 uniform int chunkIterations;
 uniform int skipEmpty, earlyStop;  // RenderTuning: both 1 unless a benchmark measures them
 
+// Whether the rest of the view ray, [s, sEnd] at view transmittance viewT, is marched (the
+// early stop, RenderTuning::earlyStop). From a sun it adds at most viewT albedo p E, so it is
+// left out below viewT 1e-4. A point or spot light that the rest passes at r gives it up to
+// E / r^2 past any view transmittance (a light deep in a dense medium still shows through it),
+// so the threshold shrinks by (r / diagonal)^2 for each: what is left out is then no more than
+// a sun's of E at the box's diagonal, and a ray through a light is marched to its end.
+bool restMatters(float viewT, vec3 entry, vec3 dir, float s, float sEnd) {
+  const float threshold = earlyStop == 1 ? 1e-4 : 0.0;
+  if (viewT > threshold) return true;
+#ifdef LOCAL_LIGHTS
+  const float diagonal = 1e5 * sceneEpsilon;
+  for (int i = 0; i < LIGHT_COUNT; ++i)
+    if (int(lights[i].radiance.w) != 0) {
+      vec3 rel = lights[i].position.xyz - entry;
+      float r = length(rel - clamp(dot(rel, dir), s, sEnd) * dir) / diagonal;
+      if (viewT > threshold * r * r) return true;
+    }
+#endif
+  return false;
+}
+
 // What the march did (MarchCounts), as 64-bit counts in pairs of uints (low, high): each
 // invocation adds its own counts once per chunk.
 layout(std430, binding = 2) buffer Counts { uint counts[10]; };
@@ -465,25 +486,9 @@ void main() {
   vec3 ov = (voxelFromLocal * vec4(entry, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * dir;
   const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
-  // Opaque: what is left of the ray, at most viewT albedo p E from a sun, adds under 1e-4 of
-  // that. A point or spot light that the ray passes at r gives up to E / r^2 past any view
-  // transmittance (a light deep in a dense medium still shows through it), so such a ray stops
-  // only where what is left is as small as a sun's of E at the box's diagonal: (r / diagonal)^2
-  // times the threshold, and never where it passes through the light.
-  const float opaqueForSuns = earlyStop == 1 ? 1e-4 : 0.0;
-  float opaque = opaqueForSuns;
-#ifdef LOCAL_LIGHTS
-  const float diagonal = 1e5 * sceneEpsilon;
-  for (int i = 0; i < LIGHT_COUNT; ++i)
-    if (int(lights[i].radiance.w) != 0) {
-      vec3 rel = lights[i].position.xyz - entry;
-      float r = length(rel - clamp(dot(rel, dir), 0.0, sEnd) * dir) / diagonal;
-      opaque = min(opaque, opaqueForSuns * r * r);
-    }
-#endif
   uint sampleCount = 0u, skipCount = 0u;
   float stepCap = viewStepWorld;  // the sub-step, below the view step after an optically thick one
-  for (int iteration = 0; iteration < chunkIterations && s < sDone && viewT > opaque; ++iteration) {
+  for (int iteration = 0; iteration < chunkIterations && s < sDone && restMatters(viewT, entry, dir, s, sEnd); ++iteration) {
     // The iteration's step [s, s + dt]: SUBSTEPS sub-steps of h, each sampled at its midpoint.
     float dt = min(float(SUBSTEPS) * stepCap, sEnd - s), h = dt / float(SUBSTEPS);
     vec3 first = ov + (s + 0.5 * h) * dv;
@@ -575,8 +580,9 @@ void main() {
 
   if (sampleCount > 0u) addCount(SAMPLES, sampleCount);
   if (skipCount > 0u) addCount(EMPTY_SKIPS, skipCount);
-  bool finished = !(s < sDone && viewT > opaque) || lastChunk == 1;
-  if (s < sDone && !(viewT > opaque)) addCount(EARLY_STOPS, 1u);
+  const bool stoppedEarly = s < sDone && !restMatters(viewT, entry, dir, s, sEnd);
+  bool finished = !(s < sDone) || stoppedEarly || lastChunk == 1;
+  if (stoppedEarly) addCount(EARLY_STOPS, 1u);
   if (!finished) {
     imageStore(marchState, pixel, vec4(radiance, viewT));
     imageStore(marchRange, pixel, vec4(s, sEnd, haveStart ? 1.0 : 0.0, 0.0));
