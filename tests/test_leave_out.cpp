@@ -218,7 +218,7 @@ TEST(LeaveOut, ASpotsMapCoversOnlyItsCone) {
   dual.method = Method::Dual;
   const double error = relativeRmse(render(renderer(), gpu, scene).image, render(renderer(), gpu, dual).image);
   std::cout << "a spot inside the box through its one-face map, afm against dual at draft: " << error << "\n";
-  EXPECT_LT(error, 0.01);  // measured 0.38% on llvmpipe
+  EXPECT_LT(error, 0.01);  // measured 0.58% on llvmpipe
 }
 
 // A fire with emission and no lights: no light pass, and the image is the emission alone;
