@@ -41,6 +41,7 @@ std::filesystem::path dataDir() { return HAZE_TEST_DATA_DIR; }
 const char* const kDenseCloudTowardTheSun = R"("camera": {"position": [90.25, -35.99, 18.32], "look_at": [19.5, 19.5, 29.5], "up": [0, 1, 0], "fov_y_deg": 31.4},
     "lights": [{"type": "directional", "direction": [0.592, -0.483, -0.493], "intensity": 4}],
     "medium": {"density_scale": 84, "anisotropy": 0.75})";
+
 std::filesystem::path outputDir() {
   std::filesystem::path dir = std::filesystem::path(HAZE_TEST_OUTPUT_DIR);
   std::filesystem::create_directories(dir);
