@@ -196,6 +196,7 @@ int main(int argc, char** argv) {
       for (const auto& [lookup, label] : standIns) {
         standIn.push_back(std::make_unique<Renderer>());
         standIn.back()->tuning.mapLookup = lookup;
+        standIn.back()->tuning.refine = false;  // its images are wrong by design
       }
       const LightMap slicesMap = renderer.buildLightMap(gpu, slices, 0, ignored);
       std::vector<Scene> afm(maps.size(), scene);
@@ -302,9 +303,10 @@ int main(int argc, char** argv) {
     renderer.render(gpu, scene, {&map}, counts);
     const MarchCounts& march = counts.march;
     std::printf("\npreview, afm with its map built: %llu rays, %llu miss the box, %llu view steps sampled, "
-                "%llu empty-block jumps, %llu early stops\n\n",
+                "%llu empty-block jumps, %llu early stops, %llu refined\n\n",
                 (unsigned long long)march.rays, (unsigned long long)march.missedBox, (unsigned long long)march.samples,
-                (unsigned long long)march.emptySkips, (unsigned long long)march.earlyStops);
+                (unsigned long long)march.emptySkips, (unsigned long long)march.earlyStops,
+                (unsigned long long)march.refinedRays);
     std::printf("| leave-out | pass | median ms, left out | median ms, run | saving |\n|---|---|---:|---:|---:|\n");
     double onMs = cameraMs(renderer, scene, map);
     Renderer full;
@@ -315,6 +317,11 @@ int main(int argc, char** argv) {
     full.tuning.earlyStop = false;
     offMs = cameraMs(full, scene, map);
     std::printf("| early stop (view T < 1e-4) | camera | %.1f | %.1f | %.2fx |\n", onMs, offMs, offMs / onMs);
+    full.tuning = RenderTuning{};
+    full.tuning.refine = false;  // its readback of the image and bounds, and the pixels it refines
+    offMs = cameraMs(full, scene, map);
+    std::printf("| refining pass (%llu pixels refined) | camera | %.1f | %.1f | %.2fx |\n",
+                (unsigned long long)march.refinedRays, offMs, onMs, onMs / offMs);
     double mapMs = timePass(runs, "light_map_0", [&](PassTimes& t) { renderer.buildLightMap(gpu, scene, 0, t); });
     std::printf("| cached map (same light) | light map + camera | %.1f | %.1f | %.2fx |\n", onMs, mapMs + onMs,
                 (mapMs + onMs) / onMs);

@@ -5,7 +5,8 @@ haze_embed(embedded_shaders Shaders
   ${PROJECT_SOURCE_DIR}/shaders/light_march.comp
   ${PROJECT_SOURCE_DIR}/shaders/light_map.comp
   ${PROJECT_SOURCE_DIR}/shaders/shadow_map.comp
-  ${PROJECT_SOURCE_DIR}/shaders/camera.comp)
+  ${PROJECT_SOURCE_DIR}/shaders/camera.comp
+  ${PROJECT_SOURCE_DIR}/shaders/left_out.comp)
 
 add_library(haze_renderer STATIC
   egl_context.cpp gl.cpp volume.cpp level_of_detail.cpp scene.cpp image.cpp image_metrics.cpp blackbody.cpp

@@ -4,9 +4,11 @@
 #include <cassert>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "blackbody.h"
 #include "error.h"
 #include "passes.h"
 
@@ -105,6 +107,47 @@ double angularPart(const Scene& scene) {
   return std::max(part, kMinAngularPart);
 }
 
+// The first march bounds what it left out of each pixel (camera.comp, leftOut): the light
+// gathered through lookups past a map's cut, the rest of a ray that stopped early. The pixels
+// with the largest bounds are marched again (the REFINE pass: their tails marched too, each
+// lookup and the solid's adding a light march, all lights at once, and the rest of each ray
+// while it could add stopBelow), until the bounds left amount to at most a thousandth of the
+// image's mean as relative RMSE: those above `above`, none where all fit. The mean is taken at
+// its least, each pixel less its bound, since a pixel that left much out may be far too bright.
+struct Refinement {
+  bool needed = false;
+  float above = 0, stopBelow = 0;
+};
+
+// From the row sums of shaders/left_out.comp (the bounds squared, what the pixels are at
+// least); the bounds themselves are read back only where some pixels need refining.
+Refinement refinementOf(const Texture& leftOut, int width, int height, const std::vector<glm::vec2>& rowSums) {
+  double squares = 0, atLeast = 0;
+  for (const glm::vec2& row : rowSums) {
+    squares += row.x;
+    atLeast += row.y;
+  }
+  const double pixels = double(width) * height, mean = atLeast / pixels;
+  const double budget = 1e-6 * mean * mean * pixels;  // (1e-3 mean)^2 per pixel, for the bounds squared
+  Refinement r;
+  r.stopBelow = float(1e-4 * mean);
+  if (squares <= budget) return r;
+  r.needed = true;
+  std::vector<glm::vec2> texels(std::size_t(width) * height);  // camera.comp's leftOutImage
+  glGetTextureImage(leftOut.name(), 0, GL_RG, GL_FLOAT, GLsizei(texels.size() * sizeof(glm::vec2)), texels.data());
+  std::vector<float> bounds;
+  for (const glm::vec2& t : texels)
+    if (t.x > 0) bounds.push_back(t.x);
+  std::sort(bounds.begin(), bounds.end());
+  squares = 0;  // of the bounds up to `above`, which stay within the budget
+  for (float b : bounds) {
+    squares += double(b) * b;
+    if (squares > budget) break;
+    r.above = b;
+  }
+  return r;
+}
+
 }  // namespace
 
 using namespace pass;
@@ -143,9 +186,6 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const int width = scene.output.width, height = scene.output.height;
   Texture target = createTexture(GL_TEXTURE_2D);
   glTextureStorage2D(target.name(), 1, GL_RGBA32F, width, height);
-  GLuint program = cameraProgram(volume, scene);
-  glUseProgram(program);
-  setVolumeUniforms(program, volume, scene);
   // Every light's map layers in one array, and their shadow layers in another (boundMaps).
   if (afm && !maps.empty()) {
     const MapTextures& bound = boundMaps(programs_->mapStack, maps, !scene.solids.empty());
@@ -153,45 +193,62 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
     if (scene.quality.map == MapKind::Slices) glBindTextureUnit(kLightKnotsUnit, bound.knots.name());
     if (!scene.solids.empty()) glBindTextureUnit(kShadowMapUnit, bound.shadow.name());
   }
-  glm::dvec3 right = glm::cross(camera.forward, camera.up);
-  set(program, "cameraPosition", glm::vec3(camera.position - volume.originWorld));
-  set(program, "cameraForward", glm::vec3(camera.forward));
-  set(program, "cameraRight", glm::vec3(right));
-  set(program, "cameraUp", glm::vec3(camera.up));
-  set(program, "tanHalfFovY", float(std::tan(glm::radians(camera.fovYDeg) * 0.5)));
-  set(program, "imageSize", glm::ivec2(width, height));
-  set(program, "solidCount", int(scene.solids.size()));
-  set(program, "albedo", glm::vec3(scene.albedo));
-  set(program, "anisotropy", float(scene.anisotropy));
-  set(program, "angularPart", float(angularPart(scene)));
-  set(program, "background", glm::vec3(scene.background));
-  set(program, "transparent", scene.output.transparent ? 1 : 0);
-  set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
-  set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
-  set(program, "minStepWorld", float(1e-6 * volume.diagonalWorld));
-  set(program, "skipEmpty", tuning.skipEmpty ? 1 : 0);
-  set(program, "earlyStop", tuning.earlyStop ? 1 : 0);
   // Emission: only where the scene asks for it and the volume carries the grid.
   // The caller loads the volume with the scene's emission grid (loadVolume's emissionGrid).
   assert(!scene.emission || volume.empty || volume.emits);
   const bool emits = scene.emission && volume.emits;
-  set(program, "emissionMode", !emits ? 0 : scene.emission->mode == EmissionMode::Color ? 1 : 2);
-  set(program, "emissionScale", emits && scene.emission->mode == EmissionMode::Color
-                                    ? glm::vec3(scene.emission->color * scene.emission->intensity)
-                                    : glm::vec3(emits ? float(scene.emission->intensity) : 0.0f));
-  set(program, "temperatureScale", emits ? float(scene.emission->temperatureScale) : 0.0f);
-  if (emits && volume.emissionTexFromVoxel) set(program, "emissionTexFromVoxel", glm::mat4(*volume.emissionTexFromVoxel));
+  // The largest emitted radiance a unit length, at the grid's largest value (restBound).
+  double emissionBound = 0;
+  if (emits && scene.emission->mode == EmissionMode::Color) {
+    const glm::dvec3 c = scene.emission->color * scene.emission->intensity;
+    emissionBound = std::max({c.r, c.g, c.b}) * volume.maxEmission;
+  } else if (emits) {
+    const glm::dvec3 c = blackbodyEmission(scene.emission->temperatureScale * volume.maxEmission);
+    emissionBound = std::max({c.r, c.g, c.b, 0.0}) * scene.emission->intensity;
+  }
+  // The uniforms of a camera program: the first pass's, and the tail pass's (camera.comp,
+  // REFINE) where it runs.
+  auto setUniforms = [&](GLuint program) {
+    glUseProgram(program);
+    setVolumeUniforms(program, volume, scene);
+    glm::dvec3 right = glm::cross(camera.forward, camera.up);
+    set(program, "cameraPosition", glm::vec3(camera.position - volume.originWorld));
+    set(program, "cameraForward", glm::vec3(camera.forward));
+    set(program, "cameraRight", glm::vec3(right));
+    set(program, "cameraUp", glm::vec3(camera.up));
+    set(program, "tanHalfFovY", float(std::tan(glm::radians(camera.fovYDeg) * 0.5)));
+    set(program, "imageSize", glm::ivec2(width, height));
+    set(program, "solidCount", int(scene.solids.size()));
+    set(program, "albedo", glm::vec3(scene.albedo));
+    set(program, "anisotropy", float(scene.anisotropy));
+    set(program, "angularPart", float(angularPart(scene)));
+    set(program, "background", glm::vec3(scene.background));
+    set(program, "transparent", scene.output.transparent ? 1 : 0);
+    set(program, "viewStepWorld", float(volume.diagonalWorld / scene.quality.viewSteps));
+    set(program, "lightStepWorld", float(volume.diagonalWorld / scene.quality.lightSteps));
+    set(program, "minStepWorld", float(1e-6 * volume.diagonalWorld));
+    set(program, "skipEmpty", tuning.skipEmpty ? 1 : 0);
+    set(program, "earlyStop", tuning.earlyStop ? 1 : 0);
+    set(program, "emissionMode", !emits ? 0 : scene.emission->mode == EmissionMode::Color ? 1 : 2);
+    set(program, "emissionScale", emits && scene.emission->mode == EmissionMode::Color
+                                      ? glm::vec3(scene.emission->color * scene.emission->intensity)
+                                      : glm::vec3(emits ? float(scene.emission->intensity) : 0.0f));
+    set(program, "temperatureScale", emits ? float(scene.emission->temperatureScale) : 0.0f);
+    if (emits && volume.emissionTexFromVoxel) set(program, "emissionTexFromVoxel", glm::mat4(*volume.emissionTexFromVoxel));
+    set(program, "emissionBound", float(emissionBound));
+  };
   glBindTextureUnit(kEmissionUnit, (emits ? volume.textures->emission : volume.textures->density).name());
   glBindTextureUnit(kEmissionUnit + 1, programs_->blackbody.name());
-  std::uint32_t zeroCounts[10] = {};  // camera.comp's Counts: five 64-bit counts as (low, high)
+  std::uint32_t zeroCounts[12] = {};  // camera.comp's Counts: six 64-bit counts as (low, high)
   Buffer counts = createBuffer(sizeof zeroCounts, zeroCounts);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, counts.name());
   glBindImageTexture(0, target.name(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
   std::vector<Texture> marchState;
-  for (GLuint unit = 1; unit <= 4; ++unit) {
+  for (GLuint unit = 1; unit <= 5; ++unit) {  // the last, leftOutImage, two floats a pixel
+    const GLenum format = unit == 5 ? GL_RG32F : GL_RGBA32F;
     marchState.push_back(createTexture(GL_TEXTURE_2D));
-    glTextureStorage2D(marchState.back().name(), 1, GL_RGBA32F, width, height);
-    glBindImageTexture(unit, marchState.back().name(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
+    glTextureStorage2D(marchState.back().name(), 1, format, width, height);
+    glBindImageTexture(unit, marchState.back().name(), 0, GL_FALSE, 0, GL_READ_WRITE, format);
   }
 
   // Chunks of the march per dispatch, so no invocation runs more than kLoopBudget loop
@@ -207,34 +264,58 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   const long lookupLoops = kind == MapKind::Dct ? 6 : kind == MapKind::Slices ? kKnotLayers : 2 + 5 * layers;
   // A dual light march from a dense block first doubles its step up to 24 times (camera.comp).
   const long subSteps = scene.quality.samplesPerLookup;
+  const long lightStepLoops = (scene.quality.lightSteps + 5) / 4;  // a light march, four samples a loop
   const long perStep = afm ? 1 + 2 * subSteps + lightLoops * (lookupLoops + 4 + solidLoops + subSteps)
-                           : 1 + 2 * lightLoops * ((scene.quality.lightSteps + 5) / 4 + 24 + solidLoops + 2);
+                           : 1 + 2 * lightLoops * (lightStepLoops + 24 + solidLoops + 2);
   // The angular parts of the steps near a point light add at most 3 (pi / kMinAngularPart + 1)
   // loops a ray in all: the step angles of a ray sum to at most pi.
   const long pointLights = long(std::count_if(scene.lights.begin(), scene.lights.end(),
                                               [](const Light& l) { return l.type != LightType::Directional; }));
   const long angularLoops = pointLights * 3 * (long(std::ceil(M_PI / kMinAngularPart)) + 1);
-  // The first chunk also reads each light's depth where the ray enters, before its steps.
-  const int chunkIterations = int(std::max(1L, (kLoopBudget - angularLoops - perStep) / perStep));
   // Each iteration advances >= half a step, but for the retries of optically thick steps and
   // the doublings after them (camera.comp), where a ray dies within a few, and in dual the
   // iterations that start a run of lit steps, at most one for each empty block or unlit step
   // before it.
   // Steps capped by optical depth (RenderTuning::viewStepOpticalDepth) may take many more.
   const int maxIterations = (3 * scene.quality.viewSteps + 80) * (tuning.viewStepOpticalDepth > 0 ? 16 : 1);
-  const int chunks = (maxIterations + chunkIterations - 1) / chunkIterations;
-  set(program, "chunkIterations", chunkIterations);
   // Tiles keep each dispatch short (GPU watchdogs) and let llvmpipe spread them over cores.
   constexpr int kTile = 64;
-  for (int chunk = 0; chunk < chunks; ++chunk) {
-    set(program, "firstChunk", chunk == 0 ? 1 : 0);
-    set(program, "lastChunk", chunk == chunks - 1 ? 1 : 0);
-    for (int y = 0; y < height; y += kTile)
-      for (int x = 0; x < width; x += kTile) {
-        set(program, "tileOrigin", glm::ivec2(x, y));
-        glDispatchCompute(groups(std::min(kTile, width - x), 8), groups(std::min(kTile, height - y), 8), 1);
-      }
-    glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+  auto march = [&](GLuint program, long loopsPerStep) {
+    setUniforms(program);
+    // The first chunk also reads each light's depth where the ray enters, before its steps.
+    const int chunkIterations = int(std::max(1L, (kLoopBudget - angularLoops - loopsPerStep) / loopsPerStep));
+    const int chunks = (maxIterations + chunkIterations - 1) / chunkIterations;
+    set(program, "chunkIterations", chunkIterations);
+    for (int chunk = 0; chunk < chunks; ++chunk) {
+      set(program, "firstChunk", chunk == 0 ? 1 : 0);
+      set(program, "lastChunk", chunk == chunks - 1 ? 1 : 0);
+      for (int y = 0; y < height; y += kTile)
+        for (int x = 0; x < width; x += kTile) {
+          set(program, "tileOrigin", glm::ivec2(x, y));
+          glDispatchCompute(groups(std::min(kTile, width - x), 8), groups(std::min(kTile, height - y), 8), 1);
+        }
+      glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT);
+    }
+  };
+  march(cameraProgram(volume, scene, false), perStep);
+  if (tuning.refine) {
+    glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    std::vector<glm::vec2> rowSums(static_cast<std::size_t>(height));
+    Buffer sums = createBuffer(GLsizeiptr(rowSums.size() * sizeof(glm::vec2)), nullptr);
+    const GLuint reduce = program("left_out.comp", "");
+    glUseProgram(reduce);
+    set(reduce, "imageSize", glm::ivec2(width, height));
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, sums.name());
+    glDispatchCompute(groups(height, 64), 1, 1);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    glGetNamedBufferSubData(sums.name(), 0, GLsizeiptr(rowSums.size() * sizeof(glm::vec2)), rowSums.data());
+    const Refinement refinement = refinementOf(marchState[4], width, height, rowSums);
+    if (refinement.needed) {
+      const GLuint refine = cameraProgram(volume, scene, true);
+      set(refine, "refineAbove", refinement.above);
+      set(refine, "stopBelow", refinement.stopBelow);
+      march(refine, perStep + (afm && kind != MapKind::Dct ? lightStepLoops + 1 : 0));
+    }
   }
   glMemoryBarrier(GL_TEXTURE_UPDATE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
   glFinish();
@@ -246,10 +327,10 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   image.height = height;
   image.rgba.resize(std::size_t(width) * height * 4);
   glGetTextureImage(target.name(), 0, GL_RGBA, GL_FLOAT, GLsizei(image.rgba.size() * sizeof(float)), image.rgba.data());
-  std::uint32_t c[10];
+  std::uint32_t c[12];
   glGetNamedBufferSubData(counts.name(), 0, sizeof c, c);
   auto count = [&c](int i) { return std::uint64_t(c[i]) | std::uint64_t(c[i + 1]) << 32; };
-  times.march = {std::uint64_t(width) * height, count(0), count(2), count(4), count(6), count(8)};
+  times.march = {std::uint64_t(width) * height, count(0), count(2), count(4), count(6), count(8), count(10)};
   checkGl("camera pass");
   times.add("readback", readClock.ms());
   return image;

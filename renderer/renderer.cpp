@@ -93,7 +93,7 @@ unsigned Renderer::lightProgram(const GpuVolume& volume, MapKind kind, int coeff
 // lights' integration or, in an isotropic medium without spot lights, its quadrature, the
 // solids' shadow lookups) would cost it on every step anyway. The
 // light count is fixed too, so the loops over lights unroll.
-unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) const {
+unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene, bool refine) const {
   std::string defines = layoutDefines(volume) + (scene.method == Method::Afm
                                                      ? "#define METHOD_AFM 1\n" + mapDefines(scene.quality.map, scene.quality.coefficients) +
                                                            "#define SAMPLES_PER_LOOKUP " + std::to_string(scene.quality.samplesPerLookup) + "\n"
@@ -106,6 +106,7 @@ unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene) co
   if (scene.anisotropy == 0 && std::none_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.type == LightType::Spot; }))
     defines += "#define ISOTROPIC_POINTS 1\n";  // a point light's step needs no quadrature
   if (!scene.solids.empty()) defines += "#define SOLIDS 1\n";
+  if (refine) defines += "#define REFINE 1\n";
   if (tuning.mapLookup != MapLookup::Map) defines += "#define MAP_STAND_IN " + std::to_string(int(tuning.mapLookup)) + "\n";
   if (tuning.viewStepOpticalDepth > 0) defines += "#define STEP_OPTICAL_DEPTH " + glslFloat(tuning.viewStepOpticalDepth) + "\n";
   return program("camera.comp", defines);

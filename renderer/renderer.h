@@ -27,6 +27,7 @@ struct MarchCounts {
   std::uint64_t emptySkips = 0;  // jumps over empty blocks of the max-density grid
   std::uint64_t earlyStops = 0;  // rays stopped once their view transmittance fell below 1e-4
   std::uint64_t surfaces = 0;    // rays that shaded a solid behind the medium
+  std::uint64_t refinedRays = 0;  // rays marched again, as what the first march left out mattered (counted twice above)
 };
 
 // Milliseconds per pass that ran, in order (passes a scene did not need are absent), and what
@@ -97,6 +98,7 @@ struct RenderTuning {
   VolumeLayout layout = VolumeLayout::Auto;
   bool skipEmpty = true;  // jump over empty blocks of the max-density grid
   bool earlyStop = true;  // stop a view ray once its transmittance falls below 1e-4
+  bool refine = true;     // march again the pixels whose left-out light matters (camera.comp, leftOut)
   // Anything but Map: afm's camera pass takes a stand-in for every map lookup, so a benchmark
   // can tell where a lookup's time goes (MapLookup). Images are wrong then.
   MapLookup mapLookup = MapLookup::Map;
@@ -117,6 +119,7 @@ struct GpuVolume {
   // Set when the emission grid is on its own lattice (Volume::emissionLattice), one dense
   // texture: the texture coordinate of a density voxel position is this times it.
   std::optional<glm::dmat4> emissionTexFromVoxel;
+  float maxEmission = 0;                           // the emission grid's largest value
   bool sparse = false;                             // VolumeLayout::Sparse
   int level = 0;                                   // the Volume's level of detail
   glm::ivec3 dims{1};
@@ -188,7 +191,8 @@ class Renderer {
   // (compile-time constants, so their loops unroll into registers) and the volume layout.
   unsigned program(const char* file, const std::string& defines) const;
   unsigned lightProgram(const GpuVolume& volume, MapKind kind, int coefficients) const;
-  unsigned cameraProgram(const GpuVolume& volume, const Scene& scene) const;
+  // refine: the pass over the pixels whose left-out light matters (camera.comp, leftOut).
+  unsigned cameraProgram(const GpuVolume& volume, const Scene& scene, bool refine) const;
   void buildLevels(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;
   void buildDct(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;
   void buildSlices(const GpuVolume& volume, const Scene& scene, LightMap& map, MapTextures& textures) const;

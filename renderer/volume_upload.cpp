@@ -151,6 +151,7 @@ GpuVolume Renderer::upload(const Volume& volume) const {
                                  glm::translate(glm::dmat4(1.0), glm::dvec3(volume.indexMin));
     }
     gpu.emits = emits;
+    gpu.maxEmission = volume.maxEmission;
   } else {
     textures->density = voxelTexture(glm::ivec3(1));
     float zero = 0;

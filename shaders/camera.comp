@@ -127,13 +127,14 @@ vec2 stackCoord(int i, vec2 uv, vec2 stack) {
 }
 
 #if defined(SLICES) || defined(CHANNELS)
-// Optical depth toward light i at depth s of its map at (uv, face), from its slices or levels.
-float mapOpticalDepth(int i, vec3 uvFace, float s) {
+// Optical depth toward light i at depth s of its map at (uv, face), from its slices or levels,
+// and the tail that addTails marches where the texel's ray was cut at TAU_CUT.
+float mapOpticalDepth(int i, vec3 uvFace, float s, out vec2 tail) {
   vec3 at = vec3(stackCoord(i, uvFace.xy, vec2(textureSize(lightMaps, 0).xy)), uvFace.z);
 #ifdef SLICES
-  return min(slicesLookup(lightMaps, lightKnots, at, s, lights[i].map.w), TAU_MAX);
+  return min(slicesLookup(lightMaps, lightKnots, at, s, lights[i].map.w, tail), TAU_MAX);
 #else
-  return min(levelsLookup(lightMaps, at, s, lights[i].map.w), TAU_MAX);
+  return min(levelsLookup(lightMaps, at, s, lights[i].map.w, tail), TAU_MAX);
 #endif
 }
 #else
@@ -154,7 +155,8 @@ float texelTransmittance(ivec3 texel, float s, bool transmittanceBasis) {
 // Optical depth toward light i at depth s of its map at (uv, face), from its cosine series.
 // The four nearest texels are reconstructed, then their transmittances blended: texels cover
 // different [Kstart, Kcut] ranges, so blending their coefficients would mix unrelated functions.
-float mapOpticalDepth(int i, vec3 uvFace, float s) {
+float mapOpticalDepth(int i, vec3 uvFace, float s, out vec2 tail) {
+  tail = vec2(0.0);  // past Kcut the series' own extrapolation
   LightData L = lights[i];
   int size = int(L.map.y);
   int layer = int(uvFace.z) * LAYERS_PER_FACE;
@@ -185,11 +187,12 @@ bool perspectiveMapCoord(int i, vec3 x, out vec3 uvFace, out float s) {
   return lights[i].params.y == 1.0 && (lights[i].lightFromLocal * vec4(x, 1.0)).z > 0.0;
 }
 
-// Optical depth from x toward light i, read from its map (0 outside it).
-float lightOpticalDepth(int i, vec3 x) {
+// Optical depth from x toward light i, read from its map (0 outside it), and its tail.
+float lightOpticalDepth(int i, vec3 x, out vec2 tail) {
   vec3 uvFace;
   float s, texelWorld;
-  return mapCoord(lights[i], x, uvFace, s, texelWorld) ? mapOpticalDepth(i, uvFace, s) : 0.0;
+  tail = vec2(0.0);
+  return mapCoord(lights[i], x, uvFace, s, texelWorld) ? mapOpticalDepth(i, uvFace, s, tail) : 0.0;
 }
 
 // Visibility of light i through the solids. The shadow map answers where it is sure: the four
@@ -218,8 +221,10 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
 
 #else
 
-// Optical depth from x toward light i by a light march (the classical dual ray marching).
-float lightOpticalDepth(int i, vec3 x) {
+// Optical depth from x toward light i by a light march (the classical dual ray marching); it
+// has no tail (addTails).
+float lightOpticalDepth(int i, vec3 x, out vec2 tail) {
+  tail = vec2(0.0);
   vec3 toLight;
   float distance;
   lightArrival(i, x, toLight, distance);
@@ -342,8 +347,9 @@ float mapStandIn(int i, vec3 uvFace, float depth) {
 }
 #endif
 
-// Optical depth toward light i from entry + s dir on the view ray.
-float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s) {
+// Optical depth toward light i from entry + s dir on the view ray, and its tail (addTails).
+float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s, out vec2 tail) {
+  tail = vec2(0.0);
 #ifdef METHOD_AFM
   vec3 c = sunMapAt0[i] + s * sunMapPerS[i], uvFace = vec3(c.xy, lights[i].position.w);
   float depth = c.z;
@@ -354,12 +360,60 @@ float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s) {
 #ifdef MAP_STAND_IN
   return inMap ? mapStandIn(i, uvFace, depth) : 0.0;
 #else
-  return inMap ? mapOpticalDepth(i, uvFace, depth) : 0.0;
+  return inMap ? mapOpticalDepth(i, uvFace, depth, tail) : 0.0;
 #endif
 #else
-  return lightOpticalDepth(i, entry + s * dir);
+  return lightOpticalDepth(i, entry + s * dir, tail);
 #endif
 }
+
+#if defined(METHOD_AFM) && (defined(SLICES) || defined(CHANNELS))
+#define MAP_TAILS 1
+#endif
+
+// The tail of a lookup past its map ray's cut (MAP_TAILS). The slices and levels maps hold only
+// the first TAU_CUT of each ray, up to where tau reaches the cut (tail = (cutShare, the depth
+// past the cut) from mapOpticalDepth); past it the map reads tau at the cut, an upper bound on
+// T. So what a pixel gathers through lookups past a cut bounds what their tails would change,
+// and the first pass adds it to the pixel's leftOut. The REFINE pass, which takes the pixels
+// whose leftOut matters (Renderer::render: a camera inside a dense cloud lit through tau far
+// past the cut sees nothing else), marches the rest of tau from x toward the light back to the
+// cut's depth, so that it converges as a light march does. Only that pass holds the tail's
+// march: llvmpipe took the camera pass 1.5x as long with it in the march loop, tails or not.
+#if defined(REFINE) && defined(MAP_TAILS)
+// The tails of every light's lookup at x, marched at once: one loop over steps around unrolled
+// loops over the lights (a loop in each light's lookup keeps llvmpipe from unrolling the loops
+// over lights). A light's march stops where what is left would add less than `negligible`
+// (radiance) at the phase function's largest value phaseMax: e^-tau E phaseMax <= negligible.
+void addTails(vec3 x, inout float tau[MAX_LIGHTS], vec2 tail[MAX_LIGHTS], float negligible, float phaseMax) {
+  vec3 at[MAX_LIGHTS], perStep[MAX_LIGHTS];
+  float stepLength[MAX_LIGHTS], gathered[MAX_LIGHTS], limit[MAX_LIGHTS];
+  int steps[MAX_LIGHTS], most = 0;
+  vec3 ov = (voxelFromLocal * vec4(x, 1.0)).xyz;
+  for (int i = 0; i < LIGHT_COUNT; ++i) {
+    vec3 toLight;
+    float distance;
+    vec3 E = lightArrival(i, x, toLight, distance) * phaseMax;
+    limit[i] = negligible > 0.0 ? min(log(max(E.r, max(E.g, E.b)) / negligible), TAU_MAX) : TAU_MAX;
+    vec2 box = boxInterval(x, toLight);
+    float t0 = max(box.x, 0.0), t1 = tail[i].x > 0.0 && limit[i] > tau[i] ? min(box.y, tail[i].y) : t0;
+    steps[i] = t1 > t0 ? int(ceil((t1 - t0) / lightStepWorld)) : 0;
+    stepLength[i] = steps[i] > 0 ? (t1 - t0) / float(steps[i]) : 0.0;
+    vec3 dv = mat3(voxelFromLocal) * toLight;
+    at[i] = ov + (t0 + 0.5 * stepLength[i]) * dv;
+    perStep[i] = stepLength[i] * dv;
+    gathered[i] = 0.0;
+    most = max(most, steps[i]);
+  }
+  // Four samples an iteration: llvmpipe's loop budget (see main) counts iterations.
+  for (int m = 0; m < most; m += 4)
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < LIGHT_COUNT; ++i)
+        if (m + j < steps[i] && tau[i] + tail[i].x * gathered[i] < limit[i])
+          gathered[i] += sigmaAtVoxel(at[i] + float(m + j) * perStep[i]) * stepLength[i];
+  for (int i = 0; i < LIGHT_COUNT; ++i) tau[i] = min(tau[i] + tail[i].x * gathered[i], TAU_MAX);
+}
+#endif
 
 // E p of light i over the view step [s0, s1]: a sun's from startRay, a point light's
 // integrated along the step.
@@ -405,19 +459,51 @@ layout(rgba32f, binding = 1) uniform image2D marchState;    // radiance rgb, vie
 layout(rgba32f, binding = 2) uniform image2D marchRange;    // s, sEnd, tauStart valid, done
 layout(rgba32f, binding = 3) uniform image2D lightDepthsA;  // tauStart of lights 0-3
 layout(rgba32f, binding = 4) uniform image2D lightDepthsB;  // tauStart of lights 4-7
+// leftOut, and the pixel's mean over its channels less it (at least 0): what the pixel is at least.
+layout(rg32f, binding = 5) uniform image2D leftOutImage;
+uniform float refineAbove;  // REFINE: the leftOut above which a pixel is marched again
+uniform float stopBelow;    // REFINE: what the rest of a ray may add where the march stops
+uniform float emissionBound;  // the largest emitted radiance a unit length (EMISSION; else 0)
 uniform int firstChunk, lastChunk;
 uniform int chunkIterations;
 uniform int skipEmpty, earlyStop;  // RenderTuning: both 1 unless a benchmark measures them
+
+// The most the rest of the view ray, [s, sEnd], can add per unit of view transmittance where it
+// starts: each light's in-scattering at the phase function's largest value (a point or spot
+// light's E / r^2 at r, its distance from the rest), and its light on a solid at the end; the
+// emission at the grid's largest over the rest's length; the background.
+float restBound(vec3 entry, vec3 dir, float s, float sEnd, float phaseMax) {
+  float bound = (transparent == 1 ? 0.0 : max(background.r, max(background.g, background.b))) + emissionBound * (sEnd - s);
+  const float perLight = phaseMax * max(albedo.r, max(albedo.g, albedo.b)) + (solidCount > 0 ? 1.0 / PI : 0.0);
+  for (int i = 0; i < LIGHT_COUNT; ++i) {
+    float E = max(lights[i].radiance.r, max(lights[i].radiance.g, lights[i].radiance.b));
+#ifdef LOCAL_LIGHTS
+    if (int(lights[i].radiance.w) != 0) {
+      vec3 rel = lights[i].position.xyz - entry;
+      float r = length(rel - clamp(dot(rel, dir), s, sEnd) * dir);
+      E /= max(r * r, sceneEpsilon * sceneEpsilon);
+    }
+#endif
+    bound += E * perLight;
+  }
+  return bound;
+}
 
 // Whether the rest of the view ray, [s, sEnd] at view transmittance viewT, is marched (the
 // early stop, RenderTuning::earlyStop). From a sun it adds at most viewT albedo p E, so it is
 // left out below viewT 1e-4. A point or spot light that the rest passes at r gives it up to
 // E / r^2 past any view transmittance (a light deep in a dense medium still shows through it),
 // so the threshold shrinks by (r / diagonal)^2 for each: what is left out is then no more than
-// a sun's of E at the box's diagonal, and a ray through a light is marched to its end.
-bool restMatters(float viewT, vec3 entry, vec3 dir, float s, float sEnd) {
+// a sun's of E at the box's diagonal, and a ray through a light is marched to its end. What the
+// first pass leaves out so (restBound) joins the pixel's leftOut; the REFINE pass marches on
+// until it is below stopBelow, a ten thousandth of the image's mean (a dim medium in front of a
+// bright background: the camera inside a dense cloud).
+bool restMatters(float viewT, vec3 entry, vec3 dir, float s, float sEnd, float phaseMax) {
   const float threshold = earlyStop == 1 ? 1e-4 : 0.0;
   if (viewT > threshold) return true;
+#ifdef REFINE
+  return viewT * restBound(entry, dir, s, sEnd, phaseMax) > stopBelow;
+#else
 #ifdef LOCAL_LIGHTS
   const float diagonal = 1e5 * sceneEpsilon;
   for (int i = 0; i < LIGHT_COUNT; ++i)
@@ -428,12 +514,13 @@ bool restMatters(float viewT, vec3 entry, vec3 dir, float s, float sEnd) {
     }
 #endif
   return false;
+#endif
 }
 
 // What the march did (MarchCounts), as 64-bit counts in pairs of uints (low, high): each
 // invocation adds its own counts once per chunk.
-layout(std430, binding = 2) buffer Counts { uint counts[10]; };
-const int MISSED_BOX = 0, SAMPLES = 2, EMPTY_SKIPS = 4, EARLY_STOPS = 6, SURFACES = 8;
+layout(std430, binding = 2) buffer Counts { uint counts[12]; };
+const int MISSED_BOX = 0, SAMPLES = 2, EMPTY_SKIPS = 4, EARLY_STOPS = 6, SURFACES = 8, REFINED_RAYS = 10;
 void addCount(int counter, uint n) {
   uint before = atomicAdd(counts[counter], n);
   if (before + n < before) atomicAdd(counts[counter + 1], 1u);  // carry
@@ -457,15 +544,35 @@ void main() {
   vec3 radiance = vec3(0.0);
   float viewT = 1.0, s = 0.0, sEnd;
   float tauStart[MAX_LIGHTS], lightTStart[MAX_LIGHTS];  // each light's tau and T = e^-tau at s
-  for (int i = 0; i < MAX_LIGHTS; ++i) tauStart[i] = 0.0;
+  bool pastCut[MAX_LIGHTS];  // whether tauStart[i] was read past its map ray's cut (MAP_TAILS)
+  for (int i = 0; i < MAX_LIGHTS; ++i) {
+    tauStart[i] = 0.0;
+    pastCut[i] = false;
+  }
+  // The first pass's bound on what it left out: the light gathered through lookups past a
+  // map's cut (MAP_TAILS), the rest of a ray that stopped early (restMatters).
+  float leftOut = 0.0;
   bool haveStart = LOOKUP_EVERY_STEP;  // tauStart holds each light's optical depth at s
+  const float phaseMax = henyeyGreenstein(1.0, abs(anisotropy));  // the phase function's largest value
   startRay(entry, dir);
   if (firstChunk == 1) {
+#ifdef REFINE
+    if (!(imageLoad(leftOutImage, pixel).r > refineAbove)) return;  // what it left out does not matter
+    addCount(REFINED_RAYS, 1u);
+#endif
     vec3 n, a;
     sEnd = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a)) - t0;
     if (!(box.y > t0)) addCount(MISSED_BOX, 1u);
-    if (LOOKUP_EVERY_STEP)
-      for (int i = 0; i < LIGHT_COUNT; ++i) tauStart[i] = opticalDepthOnRay(i, entry, dir, 0.0);
+    if (LOOKUP_EVERY_STEP) {
+      vec2 tail[MAX_LIGHTS];
+      for (int i = 0; i < LIGHT_COUNT; ++i) {
+        tauStart[i] = opticalDepthOnRay(i, entry, dir, 0.0, tail[i]);
+        pastCut[i] = tail[i].x > 0.0;
+      }
+#if defined(REFINE) && defined(MAP_TAILS)
+      addTails(entry, tauStart, tail, 0.0, phaseMax);
+#endif
+    }
   } else {
     vec4 range = imageLoad(marchRange, pixel);
     if (range.w == 1.0) return;
@@ -475,8 +582,14 @@ void main() {
     s = range.x;
     sEnd = range.y;
     haveStart = range.z == 1.0;
+    leftOut = imageLoad(leftOutImage, pixel).r;
     vec4 depthsA = imageLoad(lightDepthsA, pixel), depthsB = imageLoad(lightDepthsB, pixel);
-    for (int i = 0; i < LIGHT_COUNT; ++i) tauStart[i] = i < 4 ? depthsA[i] : depthsB[i - 4];
+    // Stored as -1 - tau where read past the cut (pastCut).
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+      float stored = i < 4 ? depthsA[i] : depthsB[i - 4];
+      pastCut[i] = stored < 0.0;
+      tauStart[i] = pastCut[i] ? -1.0 - stored : stored;
+    }
   }
   for (int i = 0; i < LIGHT_COUNT; ++i) lightTStart[i] = exp(-tauStart[i]);
 
@@ -488,7 +601,7 @@ void main() {
   const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
   uint sampleCount = 0u, skipCount = 0u;
   float stepCap = viewStepWorld;  // the sub-step, below the view step after an optically thick one
-  for (int iteration = 0; iteration < chunkIterations && s < sDone && restMatters(viewT, entry, dir, s, sEnd); ++iteration) {
+  for (int iteration = 0; iteration < chunkIterations && s < sDone && restMatters(viewT, entry, dir, s, sEnd, phaseMax); ++iteration) {
     // The iteration's step [s, s + dt]: SUBSTEPS sub-steps of h, each sampled at its midpoint.
     float dt = min(float(SUBSTEPS) * stepCap, sEnd - s), h = dt / float(SUBSTEPS);
     vec3 first = ov + (s + 0.5 * h) * dv;
@@ -538,13 +651,24 @@ void main() {
     // Each light's optical depth is read once an iteration, at the step's end (see
     // LOOKUP_EVERY_STEP), so the march holds one lookup per light, not a second one in a
     // branch, which llvmpipe would run (masked) on every step.
-    float tauShare[MAX_LIGHTS], lightTEnd[MAX_LIGHTS], lightTRatio[MAX_LIGHTS], visible[MAX_LIGHTS];
+    float tauEnd[MAX_LIGHTS], tauShare[MAX_LIGHTS], lightTEnd[MAX_LIGHTS], lightTRatio[MAX_LIGHTS], visible[MAX_LIGHTS];
+    vec2 tail[MAX_LIGHTS];
+    const float sLookup = starting ? s : s + dt;
+    for (int i = 0; i < LIGHT_COUNT; ++i) tauEnd[i] = opticalDepthOnRay(i, entry, dir, sLookup, tail[i]);
+#if defined(REFINE) && defined(MAP_TAILS)
+    // Light past a cut that would add less than a ten thousandth of the radiance gathered so
+    // far, or than stopBelow, over this step's view transmittance, is left out (addTails'
+    // negligible), as the early stop leaves out the rest of a ray.
+    addTails(entry + sLookup * dir, tauEnd, tail, max(1e-4 * max(radiance.r, max(radiance.g, radiance.b)), stopBelow) / viewT, phaseMax);
+#endif
+    bool eitherPastCut[MAX_LIGHTS];  // whether either end of the step was read past a cut
     for (int i = 0; i < LIGHT_COUNT; ++i) {
-      float tauEnd = opticalDepthOnRay(i, entry, dir, starting ? s : s + dt);
-      lightTEnd[i] = exp(-tauEnd);
-      tauShare[i] = (tauEnd - tauStart[i]) / float(SUBSTEPS);  // each sub-step's
+      eitherPastCut[i] = pastCut[i] || tail[i].x > 0.0;
+      pastCut[i] = tail[i].x > 0.0;
+      lightTEnd[i] = exp(-tauEnd[i]);
+      tauShare[i] = (tauEnd[i] - tauStart[i]) / float(SUBSTEPS);  // each sub-step's
       lightTRatio[i] = SUBSTEPS == 1 ? 1.0 : exp(-tauShare[i]);
-      tauStart[i] = tauEnd;
+      tauStart[i] = tauEnd[i];
       visible[i] = 1.0;
 #ifdef SOLIDS
       vec3 x = entry + (s + 0.5 * dt) * dir, toLight;
@@ -564,7 +688,12 @@ void main() {
       for (int i = 0; i < LIGHT_COUNT; ++i) {
         float tb = j == SUBSTEPS - 1 ? lightTEnd[i] : lightTStart[i] * lightTRatio[i];
         vec3 lit = visible[i] * lightOnStep(i, entry, dir, s + float(j) * h, s + float(j + 1) * h);
-        inScatter += lit * (sigma[j] * h * attenuatedPhi(sigma[j] * h + tauShare[i], lightTStart[i], tb, viewStepT));
+        vec3 gathered = lit * (sigma[j] * h * attenuatedPhi(sigma[j] * h + tauShare[i], lightTStart[i], tb, viewStepT));
+        inScatter += gathered;
+#if defined(MAP_TAILS) && !defined(REFINE)
+        gathered *= viewT * albedo;
+        if (eitherPastCut[i]) leftOut += max(gathered.r, max(gathered.g, gathered.b));
+#endif
         lightTStart[i] = tb;
       }
       radiance += viewT * albedo * inScatter;
@@ -580,17 +709,22 @@ void main() {
 
   if (sampleCount > 0u) addCount(SAMPLES, sampleCount);
   if (skipCount > 0u) addCount(EMPTY_SKIPS, skipCount);
-  const bool stoppedEarly = s < sDone && !restMatters(viewT, entry, dir, s, sEnd);
+  const bool stoppedEarly = s < sDone && !restMatters(viewT, entry, dir, s, sEnd, phaseMax);
   bool finished = !(s < sDone) || stoppedEarly || lastChunk == 1;
   if (stoppedEarly) addCount(EARLY_STOPS, 1u);
+#ifndef REFINE
+  if (stoppedEarly) leftOut += viewT * restBound(entry, dir, s, sEnd, phaseMax);
+#endif
   if (!finished) {
     imageStore(marchState, pixel, vec4(radiance, viewT));
     imageStore(marchRange, pixel, vec4(s, sEnd, haveStart ? 1.0 : 0.0, 0.0));
-    imageStore(lightDepthsA, pixel, vec4(tauStart[0], tauStart[1], tauStart[2], tauStart[3]));
-    imageStore(lightDepthsB, pixel, vec4(tauStart[4], tauStart[5], tauStart[6], tauStart[7]));
+    imageStore(leftOutImage, pixel, vec4(leftOut));
+    float stored[MAX_LIGHTS];
+    for (int i = 0; i < MAX_LIGHTS; ++i) stored[i] = pastCut[i] ? -1.0 - tauStart[i] : tauStart[i];
+    imageStore(lightDepthsA, pixel, vec4(stored[0], stored[1], stored[2], stored[3]));
+    imageStore(lightDepthsB, pixel, vec4(stored[4], stored[5], stored[6], stored[7]));
     return;
   }
-  imageStore(marchRange, pixel, vec4(s, sEnd, 0.0, 1.0));
 
   // What lies behind the medium: a solid lit through the maps, or the background.
   vec3 solidNormal, solidAlbedo;
@@ -603,19 +737,40 @@ void main() {
     // SPEC §1's n: the plane's own normal, a sphere's or a box's outward one, whichever side
     // the camera sees (a plane seen from behind is lit by the lights on its normal's side).
     vec3 n = solidNormal;
-    vec3 shaded = vec3(0.0);
+    vec3 shaded = vec3(0.0), lit[MAX_LIGHTS];
+    const vec3 above = x + n * sceneEpsilon * 10.0;
+    float tau[MAX_LIGHTS];
+    vec2 tail[MAX_LIGHTS];
     for (int i = 0; i < LIGHT_COUNT; ++i) {
       vec3 toLight;
       float distance;
-      vec3 E = lightArrival(i, x, toLight, distance);
-      float cosine = max(0.0, dot(n, toLight));
-      if (cosine == 0.0 || E == vec3(0.0)) continue;  // facing away, or outside a spot's cone
-      float visibility = lightVisibility(i, x, n, toLight, distance);
-      if (visibility == 0.0) continue;
-      shaded += E * cosine * exp(-lightOpticalDepth(i, x + n * sceneEpsilon * 10.0));
+      lit[i] = lightArrival(i, x, toLight, distance) * max(0.0, dot(n, toLight));
+      tau[i] = 0.0;
+      tail[i] = vec2(0.0);
+      if (lit[i] == vec3(0.0)) continue;  // facing away, or outside a spot's cone
+      lit[i] *= lightVisibility(i, x, n, toLight, distance);
+      if (lit[i] != vec3(0.0)) tau[i] = lightOpticalDepth(i, above, tail[i]);
+    }
+#if defined(REFINE) && defined(MAP_TAILS)
+    // The solid's light seen through viewT, against the medium's radiance in front of it.
+    addTails(above, tau, tail, max(1e-4 * max(radiance.r, max(radiance.g, radiance.b)), stopBelow) / max(viewT, 1e-30), 1.0 / PI);
+#endif
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+      vec3 light = lit[i] * exp(-tau[i]);
+      shaded += light;
+#if defined(MAP_TAILS) && !defined(REFINE)
+      light *= viewT * solidAlbedo / PI;
+      if (tail[i].x > 0.0) leftOut += max(light.r, max(light.g, light.b));
+#endif
     }
     behind = solidAlbedo / PI * shaded;
     alpha = 1.0;
   }
-  imageStore(outImage, pixel, vec4(max(radiance + viewT * behind, vec3(0.0)), clamp(alpha, 0.0, 1.0)));
+  imageStore(marchRange, pixel, vec4(s, sEnd, 0.0, 1.0));
+  const vec3 pixelRadiance = max(radiance + viewT * behind, vec3(0.0));
+#ifndef REFINE
+  const vec3 atLeast = max(pixelRadiance - leftOut, vec3(0.0));
+  imageStore(leftOutImage, pixel, vec4(leftOut, (atLeast.r + atLeast.g + atLeast.b) / 3.0, 0.0, 0.0));
+#endif
+  imageStore(outImage, pixel, vec4(pixelRadiance, clamp(alpha, 0.0, 1.0)));
 }

@@ -6,9 +6,9 @@
 // reaches the cap). g is 1 - T to first order, so knots are as dense as T-levels where the light
 // is bright, yet they reach further into the dark tail, and tau_j needs no logarithm: one
 // division (the lookup's cost on llvmpipe is its arithmetic, not its fetches). Before Kstart
-// tau = 0; between knots a monotone cubic in tau; past Kend tau_last, or, where the ray was cut,
-// tau going on at the last segment's slope. T never rises along a ray: knots are sorted and the
-// cubic is monotone.
+// tau = 0; between knots a monotone cubic in tau; past Kend tau_last, and where the ray was cut
+// the camera pass's refining pass marches the rest (cutShare). T never rises along a ray: knots are sorted and
+// the cubic is monotone.
 // Channels, four a layer, all unorm16 (depths over [0, the light's depth range]):
 //   Kstart, Kend, G, depth of knot 1, ..., depth of knot N - 1.
 // g(tau) = tau / (1 + tau) and its inverse.
@@ -17,6 +17,14 @@ float levelOf(float tau) {
 }
 float tauOfLevel(float g) {
   return g / (1.0 - g);
+}
+
+// How much of the optical depth past Kend a ray still gathers, from tau at Kend: all of it where
+// the ray was cut at TAU_CUT (the camera pass's refining pass marches it: camera.comp,
+// addTails), none where the ray left the medium there; the ramp keeps a blend of cut and uncut
+// neighbours continuous. Shared by the levels and slices maps.
+float cutShare(float tauEnd) {
+  return clamp((tauEnd - (TAU_CUT - 1.0)) / 0.5, 0.0, 1.0);
 }
 
 #ifdef CHANNELS
@@ -34,25 +42,14 @@ float knotSlope(float left, float right) {
   return left > 0.0 && right > 0.0 ? 2.0 * left * right / (left + right) : 0.0;
 }
 
-// Optical depth at normalized depth x from one texel's channels, or from a blend of several:
-// g_j is linear in G, so blending channels blends knots, (depth, g) pairs, index by index.
-// The cubic runs in tau: constant extinction makes tau linear, while T spans a factor of
+// Optical depth at normalized depth x (before Kend) from one texel's channels, or from a blend
+// of several: g_j is linear in G, so blending channels blends knots, (depth, g) pairs, index by
+// index. The cubic runs in tau: constant extinction makes tau linear, while T spans a factor of
 // hundreds over a dense ray's last segment, where a cubic in T would be far off.
 float levelsOpticalDepth(vec4 layers[LEVEL_LAYERS], float x) {
   vec4 head = layers[0];  // Kstart, Kend, G, knot 1
   float lastLevel = head.z;
   if (x <= head.x || lastLevel <= 0.0) return 0.0;
-  if (x >= head.y) {
-    // Past Kend. A cut ray goes on at its last segment's slope (a view step across a dense
-    // skin weighs its light by the tau it reaches at its end); the ramp keeps a blend of cut
-    // and uncut neighbours continuous.
-    float tauEnd = tauOfLevel(lastLevel);
-    float cut = clamp((tauEnd - (TAU_CUT - 1.0)) / 0.5, 0.0, 1.0);
-    if (cut == 0.0) return tauEnd;
-    float lastKnot = layers[LEVEL_LAYERS - 1].w;
-    float slope = (tauEnd - knotTau(LEVELS - 1, lastLevel)) / max(head.y - lastKnot, 1e-7);
-    return tauEnd + cut * slope * (x - head.y);
-  }
   // Knots n - 1, n, n + 1, n + 2 around x (knot n <= x < knot n + 1), found with vector
   // compares only (a loop indexing the channels one by one costs llvmpipe more than the rest of
   // the lookup); a missing outer neighbour (-1) makes that end's slope the secant's. Knots at
@@ -92,16 +89,18 @@ float levelsOpticalDepth(vec4 layers[LEVEL_LAYERS], float x) {
 // Optical depth at depth s (world units along the texel's ray) from a levels map at (uv,
 // face): the face's channels blended bilinearly by the hardware. Before the medium one fetch
 // decides; past it, the first and last layers.
-float levelsLookup(sampler2DArray map, vec3 uvFace, float s, float depthRange) {
+float levelsLookup(sampler2DArray map, vec3 uvFace, float s, float depthRange, out vec2 tail) {
   float layer = uvFace.z * float(LEVEL_LAYERS), x = s / depthRange;
   vec4 layers[LEVEL_LAYERS];
   layers[0] = textureLod(map, vec3(uvFace.xy, layer), 0.0);
+  tail = vec2(0.0);
   if (x <= layers[0].x || layers[0].z <= 0.0) return 0.0;
   if (x >= layers[0].y) {
-    layers[LEVEL_LAYERS - 1] = textureLod(map, vec3(uvFace.xy, layer + float(LEVEL_LAYERS - 1)), 0.0);
-  } else {
-    for (int l = 1; l < LEVEL_LAYERS; ++l) layers[l] = textureLod(map, vec3(uvFace.xy, layer + float(l)), 0.0);
+    float tauEnd = tauOfLevel(layers[0].z);
+    tail = vec2(cutShare(tauEnd), (x - layers[0].y) * depthRange);
+    return tauEnd;
   }
+  for (int l = 1; l < LEVEL_LAYERS; ++l) layers[l] = textureLod(map, vec3(uvFace.xy, layer + float(l)), 0.0);
   return levelsOpticalDepth(layers, x);
 }
 #endif

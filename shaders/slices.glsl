@@ -30,9 +30,11 @@ vec3 sliceCoord(sampler3D slices, vec3 uvFace, float u) {
 }
 
 // Optical depth at depth s (world units along the texel's ray) from the slices map at (uv,
-// face), its knots read from `knotMap`.
-float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float s, float depthRange) {
+// face), its knots read from `knotMap`. Past Kend it is tau there, and `tail` says how much of
+// the rest a cut ray still gathers: its weight, and the depth past Kend (world units).
+float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float s, float depthRange, out vec2 tail) {
   float x = s / depthRange, layer = float(KNOT_LAYERS) * uvFace.z;
+  tail = vec2(0.0);
   vec4 knots = textureLod(knotMap, vec3(uvFace.xy, layer), 0.0);  // K_0 .. K_3
   if (x <= knots.x) return 0.0;
   // u = the sum over segments [K_i, K_i+1] of the share of it below x times its width in u.
@@ -47,15 +49,8 @@ float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float 
     if (l + 1 < KNOT_LAYERS) knots = next;
   }
   u /= float(SLICES - 1);
-  float g = min(textureLod(slices, sliceCoord(slices, uvFace, u), 0.0).r, 0.99);
-  float tau = tauOfLevel(g);
-  if (u < 1.0) return tau;
-  // Past Kend. A cut ray goes on at its last segment's slope (a view step across a dense skin
-  // weighs its light by the tau it reaches at its end); the ramp keeps a blend of cut and
-  // uncut neighbours continuous.
-  float cut = clamp((tau - (TAU_CUT - 1.0)) / 0.5, 0.0, 1.0);
-  if (cut == 0.0) return tau;
-  float tauBefore = tauOfLevel(g * float(WARP_SEGMENTS - 1) / float(WARP_SEGMENTS));
-  return tau + cut * (tau - tauBefore) / max(knots.w - knots.z, 1e-7) * (x - knots.w);
+  float tau = tauOfLevel(min(textureLod(slices, sliceCoord(slices, uvFace, u), 0.0).r, 0.99));
+  if (u >= 1.0) tail = vec2(cutShare(tau), (x - knots.w) * depthRange);
+  return tau;
 }
 #endif

@@ -162,6 +162,48 @@ INSTANTIATE_TEST_SUITE_P(Cases, SlabScattering,
                          testing::Values(SlabCase{0, 1.0, 0.0}, SlabCase{45, 0.5, 0.0}, SlabCase{60, 2.0, 0.3},
                                          SlabCase{30, 4.0, -0.5}));
 
+// The camera at the centre of a homogeneous cube of optical depth 15 from there to every face,
+// a sun straight down, looking along x: the centre pixel's light comes through tau_l = 15 all
+// along the ray, so it is E p e^-15 (1 - e^-15), and the background adds e^-15 of itself. So
+// dim, it needs what the first march leaves out (camera.comp, leftOut): the background through
+// view T 1e-4 where the march stops early would be 100x the image, and afm's map holds the
+// light's tau only up to TAU_CUT = 8. The refining pass marches both on.
+TEST(Analytic, CameraInsideADenseCubeSeesItsClosedForm) {
+  const int n = 32;
+  const double h = 1.0 / 32, tau = 15, sigma = 2 * tau / (n * h);
+  auto file = homogeneousCube(n, h);
+  const double centre = 0.5 - 0.5 * h, background = 0.5, E = 4 * kPi;
+  const double expected = (E / (4 * kPi) + background) * std::exp(-tau) * (1 - std::exp(-tau));
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Scene scene;
+    scene.method = method;
+    scene.lights = {Light{}};
+    scene.lights[0].direction = {0, -1, 0};
+    scene.lights[0].intensity = E;
+    scene.densityScale = sigma;
+    scene.albedo = glm::dvec3(1);
+    scene.background = glm::dvec3(background);
+    Camera camera;
+    camera.position = glm::dvec3(centre);
+    camera.forward = {1, 0, 0};
+    camera.fovYDeg = 1;
+    scene.camera = camera;
+    scene.quality = qualityPreset("final");
+    scene.output.width = scene.output.height = 3;
+    PassTimes times;
+    const Image image = renderFile(file, scene, &times);
+    const double error = std::abs(image.at(1, 1, 0) - expected) / expected;
+    std::cout << methodName(method) << ": the centre pixel " << image.at(1, 1, 0) << " against " << expected << " ("
+              << error << "), " << times.march.refinedRays << " rays refined\n";
+    EXPECT_LT(error, 0.01) << methodName(method);
+    EXPECT_EQ(times.march.refinedRays, 9u) << methodName(method);
+    Renderer firstMarchOnly;  // after renderer(), which makes the GL context current
+    firstMarchOnly.tuning.refine = false;
+    const Image first = firstMarchOnly.renderScene(firstMarchOnly.upload(loadVolume(file)), scene, times);
+    EXPECT_GT(first.at(1, 1, 0), 10 * expected) << methodName(method) << ": the first march alone";
+  }
+}
+
 TEST(Analytic, ZeroDensityScaleRendersExactlyTheBackground) {
   auto file = homogeneousCube(16, 0.1);
   for (Method method : {Method::Afm, Method::Dual}) {

@@ -97,6 +97,32 @@ TEST(LeaveOut, OpaqueRaysStopEarlyWithoutChangingTheImage) {
   EXPECT_LT(relativeRmse(stopped.image, full.image), 1e-3);
 }
 
+// The refining pass (camera.comp, leftOut) runs only where what the first march left out
+// matters. On the smoke at density scale 4 seen from outside, where rays stop early and afm
+// reads lookups past its map's cut, it takes under 2% of afm's pixels and brings the image
+// closer to dual's, and none of dual's.
+TEST(LeaveOut, TheRefiningPassTakesOnlyThePixelsThatNeedIt) {
+  Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
+  GpuVolume gpu = renderer().upload(volume);
+  Renderer firstMarchOnly;
+  firstMarchOnly.tuning.refine = false;
+  Scene scene = small();
+  scene.densityScale = 4;
+  Scene dualScene = scene;
+  dualScene.method = Method::Dual;
+  Rendered dual = render(renderer(), gpu, dualScene), refined = render(renderer(), gpu, scene),
+           first = render(firstMarchOnly, gpu, scene);
+  const double refinedError = relativeRmse(refined.image, dual.image), firstError = relativeRmse(first.image, dual.image);
+  std::cout << "afm: " << refined.times.march.refinedRays << " of " << refined.times.march.rays
+            << " pixels refined; against dual " << refinedError << ", the first march alone " << firstError << "\n";
+  EXPECT_GT(dual.times.march.earlyStops, 0u);
+  EXPECT_EQ(dual.times.march.refinedRays, 0u);
+  EXPECT_GT(refined.times.march.refinedRays, 0u);
+  EXPECT_LT(refined.times.march.refinedRays, refined.times.march.rays / 50);
+  EXPECT_EQ(first.times.march.refinedRays, 0u);
+  EXPECT_LT(refinedError, firstError);
+}
+
 // haze-bench's stand-ins for the map lookup (RenderTuning::mapLookup) change only the lookup:
 // each takes the same march as the real one, sample for sample, so their times compare the
 // lookups alone. Their images are wrong by design, but valid.

@@ -155,6 +155,17 @@ std::vector<Case> cases() {
           "lights": [{"type": "point", "position": [0.272, -0.2, 0.358], "color": [0.46, 0.53, 0.52], "intensity": 4.7}],
           "medium": {"density_scale": 16.4, "albedo": [0.59, 0.14, 0.8], "anisotropy": -0.41})",
        0.01, false, 0.1},
+      // The camera inside the cloud at density scale 11 with one sun (random seed 249), so dim
+      // that the background seen through a view transmittance of 1e-4 outweighs the medium:
+      // the early stop added it there, 4.2x the image in both methods. And every sample it
+      // sees is lit through tau past the map's cut (TAU_CUT), where afm measured 17% off on a
+      // transparent background. The REFINE pass (camera.comp, leftOut) marches both on.
+      {"camera-inside-a-dense-cloud-lit-through-its-depth", "",
+       R"("camera": {"position": [0.365, -0.28, 0.1375], "look_at": [0.3656, -0.072, 0.1221], "up": [0, 1, 0], "fov_y_deg": 15.45},
+          "lights": [{"type": "directional", "direction": [-0.9698, 0.4625, 0.6687], "color": [0.838, 0.875, 0.506], "intensity": 4.156}],
+          "medium": {"density_scale": 11.15, "albedo": [0.966, 0.582, 0.325], "anisotropy": -0.519},
+          "background": [0.18, 0.1975, 0.2117])",
+       0.02, false, 0.04},
       // A spot of 4 degrees from outside the cloud: its map is a frustum around its cone.
       {"narrow-spot-from-outside", "",
        kCloudCamera + R"("lights": [{"type": "spot", "position": [1.4, 1.6, -0.6], "direction": [-1.1, -1.8, 0.7], "inner_deg": 2.5,
