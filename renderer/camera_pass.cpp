@@ -133,11 +133,11 @@ Refinement refinementOf(const Texture& leftOut, int width, int height, const std
   r.stopBelow = float(1e-4 * mean);
   if (squares <= budget) return r;
   r.needed = true;
-  std::vector<glm::vec2> texels(std::size_t(width) * height);  // camera.comp's leftOutImage
-  glGetTextureImage(leftOut.name(), 0, GL_RG, GL_FLOAT, GLsizei(texels.size() * sizeof(glm::vec2)), texels.data());
+  std::vector<float> texels(std::size_t(width) * height);  // camera.comp's leftOutImage
+  glGetTextureImage(leftOut.name(), 0, GL_RED, GL_FLOAT, GLsizei(texels.size() * sizeof(float)), texels.data());
   std::vector<float> bounds;
-  for (const glm::vec2& t : texels)
-    if (t.x > 0) bounds.push_back(t.x);
+  for (float t : texels)
+    if (t > 0) bounds.push_back(t);
   std::sort(bounds.begin(), bounds.end());
   squares = 0;  // of the bounds up to `above`, which stay within the budget
   for (float b : bounds) {
@@ -206,7 +206,7 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
     const glm::dvec3 c = blackbodyEmission(scene.emission->temperatureScale * volume.maxEmission);
     emissionBound = std::max({c.r, c.g, c.b, 0.0}) * scene.emission->intensity;
   }
-  // The uniforms of a camera program: the first pass's, and the tail pass's (camera.comp,
+  // The uniforms of a camera program: the first march's, and the refining pass's (camera.comp,
   // REFINE) where it runs.
   auto setUniforms = [&](GLuint program) {
     glUseProgram(program);
@@ -244,11 +244,10 @@ Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::v
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, counts.name());
   glBindImageTexture(0, target.name(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
   std::vector<Texture> marchState;
-  for (GLuint unit = 1; unit <= 5; ++unit) {  // the last, leftOutImage, two floats a pixel
-    const GLenum format = unit == 5 ? GL_RG32F : GL_RGBA32F;
+  for (GLuint unit = 1; unit <= 5; ++unit) {  // the last: leftOutImage
     marchState.push_back(createTexture(GL_TEXTURE_2D));
-    glTextureStorage2D(marchState.back().name(), 1, format, width, height);
-    glBindImageTexture(unit, marchState.back().name(), 0, GL_FALSE, 0, GL_READ_WRITE, format);
+    glTextureStorage2D(marchState.back().name(), 1, GL_RGBA32F, width, height);
+    glBindImageTexture(unit, marchState.back().name(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32F);
   }
 
   // Chunks of the march per dispatch, so no invocation runs more than kLoopBudget loop

@@ -105,6 +105,39 @@ float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
   return solidHit(x + normal * sceneEpsilon * 10.0, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
 }
 
+// Optical depth from x toward light i by a light march (dual's, and the refining pass's for a
+// solid, whose light the first march took past a map's cut).
+float marchOpticalDepth(int i, vec3 x) {
+  vec3 toLight;
+  float distance;
+  lightArrival(i, x, toLight, distance);
+  vec2 box = boxInterval(x, toLight);
+  float tStart = max(box.x, 0.0), tEnd = min(box.y, distance);
+  if (!(tEnd > tStart)) return 0.0;
+  vec3 ov = (voxelFromLocal * vec4(x, 1.0)).xyz;
+  vec3 dv = mat3(voxelFromLocal) * toLight;
+  float tau = 0.0;
+  // From a dense block the first steps grow from one of optical depth STIFF_TARGET at the
+  // block's largest extinction, doubling up to the light step: a sample in a lit skin sees
+  // the thin layer between it and the light.
+  float sigmaMax = blockMaxSigma(ov + tStart * dv);
+  if (sigmaMax * lightStepWorld > STIFF_RETRY)
+    for (float h = max(STIFF_TARGET / sigmaMax, minStepWorld); h < lightStepWorld && tStart < tEnd && tau < TAU_MAX;
+         h *= 2.0) {
+      float step = min(h, tEnd - tStart);
+      tau += sigmaAtVoxel(ov + (tStart + 0.5 * step) * dv) * step;
+      tStart += step;
+    }
+  if (!(tEnd > tStart) || tau >= TAU_MAX) return min(tau, TAU_MAX);
+  int steps = max(1, int(ceil((tEnd - tStart) / lightStepWorld)));
+  float dt = (tEnd - tStart) / float(steps);
+  // Four samples per iteration: llvmpipe's loop budget (see main) counts iterations.
+  for (int m = 0; m < steps; m += 4)
+    for (int j = 0; j < 4; ++j)
+      if (m + j < steps) tau += sigmaAtVoxel(ov + (tStart + (float(m + j) + 0.5) * dt) * dv) * dt;
+  return min(tau, TAU_MAX);
+}
+
 #ifdef METHOD_AFM
 // Every light's map layers, one light after another (LightData.position.w: its first face).
 #ifdef SLICES
@@ -128,14 +161,19 @@ vec2 stackCoord(int i, vec2 uv, vec2 stack) {
 
 #if defined(SLICES) || defined(CHANNELS)
 // Optical depth toward light i at depth s of its map at (uv, face), from its slices or levels,
-// and the tail that addTails marches where the texel's ray was cut at TAU_CUT.
-float mapOpticalDepth(int i, vec3 uvFace, float s, out vec2 tail) {
+// and its tail (levels.glsl): past a cut the first march goes on at the last segment's slope,
+// the refining pass marches it (addTails).
+float mapOpticalDepth(int i, vec3 uvFace, float s, out vec3 tail) {
   vec3 at = vec3(stackCoord(i, uvFace.xy, vec2(textureSize(lightMaps, 0).xy)), uvFace.z);
 #ifdef SLICES
-  return min(slicesLookup(lightMaps, lightKnots, at, s, lights[i].map.w, tail), TAU_MAX);
+  float tau = slicesLookup(lightMaps, lightKnots, at, s, lights[i].map.w, tail);
 #else
-  return min(levelsLookup(lightMaps, at, s, lights[i].map.w, tail), TAU_MAX);
+  float tau = levelsLookup(lightMaps, at, s, lights[i].map.w, tail);
 #endif
+#ifndef REFINE
+  tau += tail.x * tail.z * tail.y;
+#endif
+  return min(tau, TAU_MAX);
 }
 #else
 
@@ -155,8 +193,8 @@ float texelTransmittance(ivec3 texel, float s, bool transmittanceBasis) {
 // Optical depth toward light i at depth s of its map at (uv, face), from its cosine series.
 // The four nearest texels are reconstructed, then their transmittances blended: texels cover
 // different [Kstart, Kcut] ranges, so blending their coefficients would mix unrelated functions.
-float mapOpticalDepth(int i, vec3 uvFace, float s, out vec2 tail) {
-  tail = vec2(0.0);  // past Kcut the series' own extrapolation
+float mapOpticalDepth(int i, vec3 uvFace, float s, out vec3 tail) {
+  tail = vec3(0.0);  // past Kcut the series' own extrapolation
   LightData L = lights[i];
   int size = int(L.map.y);
   int layer = int(uvFace.z) * LAYERS_PER_FACE;
@@ -188,10 +226,10 @@ bool perspectiveMapCoord(int i, vec3 x, out vec3 uvFace, out float s) {
 }
 
 // Optical depth from x toward light i, read from its map (0 outside it), and its tail.
-float lightOpticalDepth(int i, vec3 x, out vec2 tail) {
+float lightOpticalDepth(int i, vec3 x, out vec3 tail) {
   vec3 uvFace;
   float s, texelWorld;
-  tail = vec2(0.0);
+  tail = vec3(0.0);
   return mapCoord(lights[i], x, uvFace, s, texelWorld) ? mapOpticalDepth(i, uvFace, s, tail) : 0.0;
 }
 
@@ -223,36 +261,9 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
 
 // Optical depth from x toward light i by a light march (the classical dual ray marching); it
 // has no tail (addTails).
-float lightOpticalDepth(int i, vec3 x, out vec2 tail) {
-  tail = vec2(0.0);
-  vec3 toLight;
-  float distance;
-  lightArrival(i, x, toLight, distance);
-  vec2 box = boxInterval(x, toLight);
-  float tStart = max(box.x, 0.0), tEnd = min(box.y, distance);
-  if (!(tEnd > tStart)) return 0.0;
-  vec3 ov = (voxelFromLocal * vec4(x, 1.0)).xyz;
-  vec3 dv = mat3(voxelFromLocal) * toLight;
-  float tau = 0.0;
-  // From a dense block the first steps grow from one of optical depth STIFF_TARGET at the
-  // block's largest extinction, doubling up to the light step: a sample in a lit skin sees
-  // the thin layer between it and the light.
-  float sigmaMax = blockMaxSigma(ov + tStart * dv);
-  if (sigmaMax * lightStepWorld > STIFF_RETRY)
-    for (float h = max(STIFF_TARGET / sigmaMax, minStepWorld); h < lightStepWorld && tStart < tEnd && tau < TAU_MAX;
-         h *= 2.0) {
-      float step = min(h, tEnd - tStart);
-      tau += sigmaAtVoxel(ov + (tStart + 0.5 * step) * dv) * step;
-      tStart += step;
-    }
-  if (!(tEnd > tStart) || tau >= TAU_MAX) return min(tau, TAU_MAX);
-  int steps = max(1, int(ceil((tEnd - tStart) / lightStepWorld)));
-  float dt = (tEnd - tStart) / float(steps);
-  // Four samples per iteration: llvmpipe's loop budget (see main) counts iterations.
-  for (int m = 0; m < steps; m += 4)
-    for (int j = 0; j < 4; ++j)
-      if (m + j < steps) tau += sigmaAtVoxel(ov + (tStart + (float(m + j) + 0.5) * dt) * dv) * dt;
-  return min(tau, TAU_MAX);
+float lightOpticalDepth(int i, vec3 x, out vec3 tail) {
+  tail = vec3(0.0);
+  return marchOpticalDepth(i, x);
 }
 
 float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
@@ -348,8 +359,8 @@ float mapStandIn(int i, vec3 uvFace, float depth) {
 #endif
 
 // Optical depth toward light i from entry + s dir on the view ray, and its tail (addTails).
-float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s, out vec2 tail) {
-  tail = vec2(0.0);
+float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s, out vec3 tail) {
+  tail = vec3(0.0);
 #ifdef METHOD_AFM
   vec3 c = sunMapAt0[i] + s * sunMapPerS[i], uvFace = vec3(c.xy, lights[i].position.w);
   float depth = c.z;
@@ -385,7 +396,7 @@ float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s, out vec2 tail) {
 // loops over the lights (a loop in each light's lookup keeps llvmpipe from unrolling the loops
 // over lights). A light's march stops where what is left would add less than `negligible`
 // (radiance) at the phase function's largest value phaseMax: e^-tau E phaseMax <= negligible.
-void addTails(vec3 x, inout float tau[MAX_LIGHTS], vec2 tail[MAX_LIGHTS], float negligible, float phaseMax) {
+void addTails(vec3 x, inout float tau[MAX_LIGHTS], vec3 tail[MAX_LIGHTS], float negligible, float phaseMax) {
   vec3 at[MAX_LIGHTS], perStep[MAX_LIGHTS];
   float stepLength[MAX_LIGHTS], gathered[MAX_LIGHTS], limit[MAX_LIGHTS];
   int steps[MAX_LIGHTS], most = 0;
@@ -459,8 +470,9 @@ layout(rgba32f, binding = 1) uniform image2D marchState;    // radiance rgb, vie
 layout(rgba32f, binding = 2) uniform image2D marchRange;    // s, sEnd, tauStart valid, done
 layout(rgba32f, binding = 3) uniform image2D lightDepthsA;  // tauStart of lights 0-3
 layout(rgba32f, binding = 4) uniform image2D lightDepthsB;  // tauStart of lights 4-7
-// leftOut, and the pixel's mean over its channels less it (at least 0): what the pixel is at least.
-layout(rg32f, binding = 5) uniform image2D leftOutImage;
+// leftOut; the pixel's mean over its channels less it (at least 0), what the pixel is at least;
+// the solid's share of leftOut.
+layout(rgba32f, binding = 5) uniform image2D leftOutImage;
 uniform float refineAbove;  // REFINE: the leftOut above which a pixel is marched again
 uniform float stopBelow;    // REFINE: what the rest of a ray may add where the march stops
 uniform float emissionBound;  // the largest emitted radiance a unit length (EMISSION; else 0)
@@ -470,11 +482,12 @@ uniform int skipEmpty, earlyStop;  // RenderTuning: both 1 unless a benchmark me
 
 // The most the rest of the view ray, [s, sEnd], can add per unit of view transmittance where it
 // starts: each light's in-scattering at the phase function's largest value (a point or spot
-// light's E / r^2 at r, its distance from the rest), and its light on a solid at the end; the
-// emission at the grid's largest over the rest's length; the background.
-float restBound(vec3 entry, vec3 dir, float s, float sEnd, float phaseMax) {
+// light's E / r^2 at r, its distance from the rest; `scattering` 0 leaves it out), and its
+// light on a solid at the end; the emission at the grid's largest over the rest's length; the
+// background.
+float restBound(vec3 entry, vec3 dir, float s, float sEnd, float phaseMax, float scattering) {
   float bound = (transparent == 1 ? 0.0 : max(background.r, max(background.g, background.b))) + emissionBound * (sEnd - s);
-  const float perLight = phaseMax * max(albedo.r, max(albedo.g, albedo.b)) + (solidCount > 0 ? 1.0 / PI : 0.0);
+  const float perLight = scattering * phaseMax * max(albedo.r, max(albedo.g, albedo.b)) + (solidCount > 0 ? 1.0 / PI : 0.0);
   for (int i = 0; i < LIGHT_COUNT; ++i) {
     float E = max(lights[i].radiance.r, max(lights[i].radiance.g, lights[i].radiance.b));
 #ifdef LOCAL_LIGHTS
@@ -495,14 +508,15 @@ float restBound(vec3 entry, vec3 dir, float s, float sEnd, float phaseMax) {
 // E / r^2 past any view transmittance (a light deep in a dense medium still shows through it),
 // so the threshold shrinks by (r / diagonal)^2 for each: what is left out is then no more than
 // a sun's of E at the box's diagonal, and a ray through a light is marched to its end. What the
-// first pass leaves out so (restBound) joins the pixel's leftOut; the REFINE pass marches on
-// until it is below stopBelow, a ten thousandth of the image's mean (a dim medium in front of a
-// bright background: the camera inside a dense cloud).
+// stop adds of the background, a solid and emission where it stops (restBound without the
+// scattering) joins the pixel's leftOut: a dim medium in front of a bright background, as seen
+// from a camera inside a dense cloud, is far off there. The REFINE pass marches on until all
+// the rest could add is below stopBelow, a ten thousandth of the image's mean.
 bool restMatters(float viewT, vec3 entry, vec3 dir, float s, float sEnd, float phaseMax) {
   const float threshold = earlyStop == 1 ? 1e-4 : 0.0;
   if (viewT > threshold) return true;
 #ifdef REFINE
-  return viewT * restBound(entry, dir, s, sEnd, phaseMax) > stopBelow;
+  return viewT * restBound(entry, dir, s, sEnd, phaseMax, 1.0) > stopBelow;
 #else
 #ifdef LOCAL_LIGHTS
   const float diagonal = 1e5 * sceneEpsilon;
@@ -551,20 +565,30 @@ void main() {
   }
   // The first pass's bound on what it left out: the light gathered through lookups past a
   // map's cut (MAP_TAILS), the rest of a ray that stopped early (restMatters).
-  float leftOut = 0.0;
+  float leftOut = 0.0, solidLeftOut = 0.0;  // solidLeftOut: the solid's share of leftOut
   bool haveStart = LOOKUP_EVERY_STEP;  // tauStart holds each light's optical depth at s
   const float phaseMax = henyeyGreenstein(1.0, abs(anisotropy));  // the phase function's largest value
   startRay(entry, dir);
   if (firstChunk == 1) {
-#ifdef REFINE
-    if (!(imageLoad(leftOutImage, pixel).r > refineAbove)) return;  // what it left out does not matter
-    addCount(REFINED_RAYS, 1u);
-#endif
     vec3 n, a;
     sEnd = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a)) - t0;
+#ifdef REFINE
+    const vec4 first = imageLoad(leftOutImage, pixel);
+    if (!(first.r > refineAbove)) return;  // what it left out does not matter
+    addCount(REFINED_RAYS, 1u);
+    if (first.r == first.b) {
+      // Only its solid's light: the medium as the first march left it (marchState), the
+      // solid's light marched.
+      vec4 state = imageLoad(marchState, pixel);
+      radiance = state.rgb;
+      viewT = state.a;
+      s = sEnd;
+    }
+#else
     if (!(box.y > t0)) addCount(MISSED_BOX, 1u);
-    if (LOOKUP_EVERY_STEP) {
-      vec2 tail[MAX_LIGHTS];
+#endif
+    if (LOOKUP_EVERY_STEP && s < sEnd) {
+      vec3 tail[MAX_LIGHTS];
       for (int i = 0; i < LIGHT_COUNT; ++i) {
         tauStart[i] = opticalDepthOnRay(i, entry, dir, 0.0, tail[i]);
         pastCut[i] = tail[i].x > 0.0;
@@ -652,7 +676,7 @@ void main() {
     // LOOKUP_EVERY_STEP), so the march holds one lookup per light, not a second one in a
     // branch, which llvmpipe would run (masked) on every step.
     float tauEnd[MAX_LIGHTS], tauShare[MAX_LIGHTS], lightTEnd[MAX_LIGHTS], lightTRatio[MAX_LIGHTS], visible[MAX_LIGHTS];
-    vec2 tail[MAX_LIGHTS];
+    vec3 tail[MAX_LIGHTS];
     const float sLookup = starting ? s : s + dt;
     for (int i = 0; i < LIGHT_COUNT; ++i) tauEnd[i] = opticalDepthOnRay(i, entry, dir, sLookup, tail[i]);
 #if defined(REFINE) && defined(MAP_TAILS)
@@ -661,9 +685,9 @@ void main() {
     // negligible), as the early stop leaves out the rest of a ray.
     addTails(entry + sLookup * dir, tauEnd, tail, max(1e-4 * max(radiance.r, max(radiance.g, radiance.b)), stopBelow) / viewT, phaseMax);
 #endif
-    bool eitherPastCut[MAX_LIGHTS];  // whether either end of the step was read past a cut
+    bool bothPastCut[MAX_LIGHTS];  // whether both ends of the step were read past a cut
     for (int i = 0; i < LIGHT_COUNT; ++i) {
-      eitherPastCut[i] = pastCut[i] || tail[i].x > 0.0;
+      bothPastCut[i] = pastCut[i] && tail[i].x > 0.0;
       pastCut[i] = tail[i].x > 0.0;
       lightTEnd[i] = exp(-tauEnd[i]);
       tauShare[i] = (tauEnd[i] - tauStart[i]) / float(SUBSTEPS);  // each sub-step's
@@ -691,8 +715,12 @@ void main() {
         vec3 gathered = lit * (sigma[j] * h * attenuatedPhi(sigma[j] * h + tauShare[i], lightTStart[i], tb, viewStepT));
         inScatter += gathered;
 #if defined(MAP_TAILS) && !defined(REFINE)
-        gathered *= viewT * albedo;
-        if (eitherPastCut[i]) leftOut += max(gathered.r, max(gathered.g, gathered.b));
+        // Both ends past a cut: the step's light comes through the slope's guess at the tail,
+        // which may be off by as much as it gathers.
+        if (bothPastCut[i]) {
+          gathered *= viewT * albedo;
+          leftOut += max(gathered.r, max(gathered.g, gathered.b));
+        }
 #endif
         lightTStart[i] = tb;
       }
@@ -713,7 +741,7 @@ void main() {
   bool finished = !(s < sDone) || stoppedEarly || lastChunk == 1;
   if (stoppedEarly) addCount(EARLY_STOPS, 1u);
 #ifndef REFINE
-  if (stoppedEarly) leftOut += viewT * restBound(entry, dir, s, sEnd, phaseMax);
+  if (stoppedEarly) leftOut += viewT * restBound(entry, dir, s, sEnd, phaseMax, 0.0);
 #endif
   if (!finished) {
     imageStore(marchState, pixel, vec4(radiance, viewT));
@@ -740,27 +768,29 @@ void main() {
     vec3 shaded = vec3(0.0), lit[MAX_LIGHTS];
     const vec3 above = x + n * sceneEpsilon * 10.0;
     float tau[MAX_LIGHTS];
-    vec2 tail[MAX_LIGHTS];
+    vec3 tail[MAX_LIGHTS];
     for (int i = 0; i < LIGHT_COUNT; ++i) {
       vec3 toLight;
       float distance;
       lit[i] = lightArrival(i, x, toLight, distance) * max(0.0, dot(n, toLight));
       tau[i] = 0.0;
-      tail[i] = vec2(0.0);
+      tail[i] = vec3(0.0);
       if (lit[i] == vec3(0.0)) continue;  // facing away, or outside a spot's cone
       lit[i] *= lightVisibility(i, x, n, toLight, distance);
-      if (lit[i] != vec3(0.0)) tau[i] = lightOpticalDepth(i, above, tail[i]);
-    }
+      if (lit[i] == vec3(0.0)) continue;
 #if defined(REFINE) && defined(MAP_TAILS)
-    // The solid's light seen through viewT, against the medium's radiance in front of it.
-    addTails(above, tau, tail, max(1e-4 * max(radiance.r, max(radiance.g, radiance.b)), stopBelow) / max(viewT, 1e-30), 1.0 / PI);
+      tau[i] = marchOpticalDepth(i, above);  // exact: its tail, and no blend of texels
+#else
+      tau[i] = lightOpticalDepth(i, above, tail[i]);
 #endif
+    }
     for (int i = 0; i < LIGHT_COUNT; ++i) {
       vec3 light = lit[i] * exp(-tau[i]);
       shaded += light;
 #if defined(MAP_TAILS) && !defined(REFINE)
-      light *= viewT * solidAlbedo / PI;
-      if (tail[i].x > 0.0) leftOut += max(light.r, max(light.g, light.b));
+      // Past a cut the slope's guess may be off by as much as it gives.
+      vec3 seen = viewT * solidAlbedo / PI * light;
+      if (tail[i].x > 0.0) solidLeftOut += max(seen.r, max(seen.g, seen.b));
 #endif
     }
     behind = solidAlbedo / PI * shaded;
@@ -769,8 +799,11 @@ void main() {
   imageStore(marchRange, pixel, vec4(s, sEnd, 0.0, 1.0));
   const vec3 pixelRadiance = max(radiance + viewT * behind, vec3(0.0));
 #ifndef REFINE
+  // The refining pass may take the medium as it is here: see firstChunk.
+  leftOut += solidLeftOut;
   const vec3 atLeast = max(pixelRadiance - leftOut, vec3(0.0));
-  imageStore(leftOutImage, pixel, vec4(leftOut, (atLeast.r + atLeast.g + atLeast.b) / 3.0, 0.0, 0.0));
+  imageStore(leftOutImage, pixel, vec4(leftOut, (atLeast.r + atLeast.g + atLeast.b) / 3.0, solidLeftOut, 0.0));
+  imageStore(marchState, pixel, vec4(radiance, viewT));
 #endif
   imageStore(outImage, pixel, vec4(pixelRadiance, clamp(alpha, 0.0, 1.0)));
 }

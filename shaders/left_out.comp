@@ -2,7 +2,7 @@
 // camera.comp's leftOutImage, the sum of its bounds squared and of what its pixels are at
 // least, so that the image itself need not be read back.
 layout(local_size_x = 64) in;
-layout(rg32f, binding = 5) uniform readonly image2D leftOutImage;
+layout(rgba32f, binding = 5) uniform readonly image2D leftOutImage;
 layout(std430, binding = 3) writeonly buffer RowSums { vec2 rowSums[]; };
 uniform ivec2 imageSize;
 

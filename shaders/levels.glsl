@@ -19,10 +19,13 @@ float tauOfLevel(float g) {
   return g / (1.0 - g);
 }
 
-// How much of the optical depth past Kend a ray still gathers, from tau at Kend: all of it where
-// the ray was cut at TAU_CUT (the camera pass's refining pass marches it: camera.comp,
-// addTails), none where the ray left the medium there; the ramp keeps a blend of cut and uncut
-// neighbours continuous. Shared by the levels and slices maps.
+// Past Kend a lookup of the levels or slices map reads tau at Kend, and a tail = (cutShare, the
+// depth past Kend, the last segment's slope) says how the ray goes on: cutShare is how much of
+// the optical depth past Kend it still gathers, from tau at Kend: all of it where the ray was
+// cut at TAU_CUT, none where it left the medium there, the ramp keeping a blend of cut and
+// uncut neighbours continuous. The camera pass takes tau on at the slope (a view step across
+// a dense skin weighs its light by the tau it reaches at its end), and its refining pass
+// marches the rest instead (camera.comp, addTails).
 float cutShare(float tauEnd) {
   return clamp((tauEnd - (TAU_CUT - 1.0)) / 0.5, 0.0, 1.0);
 }
@@ -89,15 +92,17 @@ float levelsOpticalDepth(vec4 layers[LEVEL_LAYERS], float x) {
 // Optical depth at depth s (world units along the texel's ray) from a levels map at (uv,
 // face): the face's channels blended bilinearly by the hardware. Before the medium one fetch
 // decides; past it, the first and last layers.
-float levelsLookup(sampler2DArray map, vec3 uvFace, float s, float depthRange, out vec2 tail) {
+float levelsLookup(sampler2DArray map, vec3 uvFace, float s, float depthRange, out vec3 tail) {
   float layer = uvFace.z * float(LEVEL_LAYERS), x = s / depthRange;
   vec4 layers[LEVEL_LAYERS];
   layers[0] = textureLod(map, vec3(uvFace.xy, layer), 0.0);
-  tail = vec2(0.0);
+  tail = vec3(0.0);
   if (x <= layers[0].x || layers[0].z <= 0.0) return 0.0;
   if (x >= layers[0].y) {
-    float tauEnd = tauOfLevel(layers[0].z);
-    tail = vec2(cutShare(tauEnd), (x - layers[0].y) * depthRange);
+    float lastLevel = layers[0].z, tauEnd = tauOfLevel(lastLevel);
+    float lastKnot = textureLod(map, vec3(uvFace.xy, layer + float(LEVEL_LAYERS - 1)), 0.0).w;
+    float slope = (tauEnd - knotTau(LEVELS - 1, lastLevel)) / max((layers[0].y - lastKnot) * depthRange, 1e-30);
+    tail = vec3(cutShare(tauEnd), (x - layers[0].y) * depthRange, slope);
     return tauEnd;
   }
   for (int l = 1; l < LEVEL_LAYERS; ++l) layers[l] = textureLod(map, vec3(uvFace.xy, layer + float(l)), 0.0);

@@ -30,11 +30,11 @@ vec3 sliceCoord(sampler3D slices, vec3 uvFace, float u) {
 }
 
 // Optical depth at depth s (world units along the texel's ray) from the slices map at (uv,
-// face), its knots read from `knotMap`. Past Kend it is tau there, and `tail` says how much of
-// the rest a cut ray still gathers: its weight, and the depth past Kend (world units).
-float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float s, float depthRange, out vec2 tail) {
+// face), its knots read from `knotMap`. Past Kend it is tau there, and `tail` says how a cut ray
+// goes on (levels.glsl, MapTail).
+float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float s, float depthRange, out vec3 tail) {
   float x = s / depthRange, layer = float(KNOT_LAYERS) * uvFace.z;
-  tail = vec2(0.0);
+  tail = vec3(0.0);
   vec4 knots = textureLod(knotMap, vec3(uvFace.xy, layer), 0.0);  // K_0 .. K_3
   if (x <= knots.x) return 0.0;
   // u = the sum over segments [K_i, K_i+1] of the share of it below x times its width in u.
@@ -49,8 +49,11 @@ float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float 
     if (l + 1 < KNOT_LAYERS) knots = next;
   }
   u /= float(SLICES - 1);
-  float tau = tauOfLevel(min(textureLod(slices, sliceCoord(slices, uvFace, u), 0.0).r, 0.99));
-  if (u >= 1.0) tail = vec2(cutShare(tau), (x - knots.w) * depthRange);
+  float g = min(textureLod(slices, sliceCoord(slices, uvFace, u), 0.0).r, 0.99), tau = tauOfLevel(g);
+  if (u >= 1.0) {
+    float tauBefore = tauOfLevel(g * float(WARP_SEGMENTS - 1) / float(WARP_SEGMENTS));
+    tail = vec3(cutShare(tau), (x - knots.w) * depthRange, (tau - tauBefore) / max((knots.w - knots.z) * depthRange, 1e-30));
+  }
   return tau;
 }
 #endif

@@ -324,8 +324,8 @@ TEST(Lights, CubeMapsLeftToThePresetTakeItsCubeSize) {
 // with the same maps: a render whose maps differ, even by one light, must not read the kept
 // stack, and one with the same maps reads it. Renders through built maps, twice in a row for
 // each of two pairs of suns that share one, each equal to the sum of its suns alone, within the
-// thousandth of the image's mean that the tail pass may leave out (camera.comp, tailBound): it
-// picks its pixels by the image's own mean.
+// thousandth of the image's mean that the refining pass may leave out (camera.comp, leftOut):
+// it picks its pixels by each image's own mean.
 TEST(Lights, TheStackedMapsFollowTheLightsFromRenderToRender) {
   Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
   GpuVolume gpu = renderer().upload(volume);

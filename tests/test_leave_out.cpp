@@ -98,29 +98,23 @@ TEST(LeaveOut, OpaqueRaysStopEarlyWithoutChangingTheImage) {
 }
 
 // The refining pass (camera.comp, leftOut) runs only where what the first march left out
-// matters. On the smoke at density scale 4 seen from outside, where rays stop early and afm
-// reads lookups past its map's cut, it takes under 2% of afm's pixels and brings the image
-// closer to dual's, and none of dual's.
-TEST(LeaveOut, TheRefiningPassTakesOnlyThePixelsThatNeedIt) {
+// matters (Analytic.CameraInsideADenseCubeSeesItsClosedForm has one where it does). On the
+// smoke at density scale 4 seen from outside, where rays stop early and afm reads lookups past
+// its map's cut, it takes no pixel, and the image is the first march's.
+TEST(LeaveOut, AnOrdinaryScenesPixelsAreNotRefined) {
   Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
   GpuVolume gpu = renderer().upload(volume);
   Renderer firstMarchOnly;
   firstMarchOnly.tuning.refine = false;
-  Scene scene = small();
-  scene.densityScale = 4;
-  Scene dualScene = scene;
-  dualScene.method = Method::Dual;
-  Rendered dual = render(renderer(), gpu, dualScene), refined = render(renderer(), gpu, scene),
-           first = render(firstMarchOnly, gpu, scene);
-  const double refinedError = relativeRmse(refined.image, dual.image), firstError = relativeRmse(first.image, dual.image);
-  std::cout << "afm: " << refined.times.march.refinedRays << " of " << refined.times.march.rays
-            << " pixels refined; against dual " << refinedError << ", the first march alone " << firstError << "\n";
-  EXPECT_GT(dual.times.march.earlyStops, 0u);
-  EXPECT_EQ(dual.times.march.refinedRays, 0u);
-  EXPECT_GT(refined.times.march.refinedRays, 0u);
-  EXPECT_LT(refined.times.march.refinedRays, refined.times.march.rays / 50);
-  EXPECT_EQ(first.times.march.refinedRays, 0u);
-  EXPECT_LT(refinedError, firstError);
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Scene scene = small();
+    scene.method = method;
+    scene.densityScale = 4;
+    Rendered refined = render(renderer(), gpu, scene), first = render(firstMarchOnly, gpu, scene);
+    EXPECT_GT(refined.times.march.earlyStops, 0u) << methodName(method);
+    EXPECT_EQ(refined.times.march.refinedRays, 0u) << methodName(method);
+    EXPECT_EQ(relativeRmse(refined.image, first.image), 0.0) << methodName(method);
+  }
 }
 
 // haze-bench's stand-ins for the map lookup (RenderTuning::mapLookup) change only the lookup:
