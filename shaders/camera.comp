@@ -383,18 +383,19 @@ float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s, out vec3 tail) {
 #endif
 
 // The tail of a lookup past its map ray's cut (MAP_TAILS). The slices and levels maps hold only
-// the first TAU_CUT of each ray, up to where tau reaches the cut (tail = (cutShare, the depth
-// past the cut) from mapOpticalDepth); past it the map reads tau at the cut, an upper bound on
-// T. So what a pixel gathers through lookups past a cut bounds what their tails would change,
-// and the first pass adds it to the pixel's leftOut. The REFINE pass, which takes the pixels
-// whose leftOut matters (Renderer::render: a camera inside a dense cloud lit through tau far
-// past the cut sees nothing else), marches the rest of tau from x toward the light back to the
-// cut's depth, so that it converges as a light march does. Only that pass holds the tail's
-// march: llvmpipe took the camera pass 1.5x as long with it in the march loop, tails or not.
+// the first TAU_CUT of each ray; past it a lookup goes on at the last segment's slope, a guess
+// (tail = (cutShare, the depth past the cut, the slope) from mapOpticalDepth). A step whose two
+// ends lie past a cut gathers light through that guess, which may be off by as much as it
+// gives, and the first march adds it to the pixel's leftOut (as a solid's light read past a
+// cut). The REFINE pass, which takes the pixels whose leftOut matters (Renderer::render: a
+// camera inside a dense cloud lit through tau far past the cut sees nothing else), marches the
+// rest of tau from x toward the light back to the cut's depth instead, so that it converges as a
+// light march does. Only that pass holds the tail's march: llvmpipe took the first march 1.5x
+// as long with it in the march loop, tails or not.
 #if defined(REFINE) && defined(MAP_TAILS)
 // The tails of every light's lookup at x, marched at once: one loop over steps around unrolled
-// loops over the lights (a loop in each light's lookup keeps llvmpipe from unrolling the loops
-// over lights). A light's march stops where what is left would add less than `negligible`
+// loops over the lights (a loop in each light's lookup probably kept llvmpipe from unrolling
+// the loops over lights). A light's march stops where what is left would add less than `negligible`
 // (radiance) at the phase function's largest value phaseMax: e^-tau E phaseMax <= negligible.
 void addTails(vec3 x, inout float tau[MAX_LIGHTS], vec3 tail[MAX_LIGHTS], float negligible, float phaseMax) {
   vec3 at[MAX_LIGHTS], perStep[MAX_LIGHTS];
@@ -563,8 +564,8 @@ void main() {
     tauStart[i] = 0.0;
     pastCut[i] = false;
   }
-  // The first pass's bound on what it left out: the light gathered through lookups past a
-  // map's cut (MAP_TAILS), the rest of a ray that stopped early (restMatters).
+  // The first march's bound on what it left out: the light gathered through lookups past a
+  // map's cut (MAP_TAILS), and what an early stop adds behind the medium (restMatters).
   float leftOut = 0.0, solidLeftOut = 0.0;  // solidLeftOut: the solid's share of leftOut
   bool haveStart = LOOKUP_EVERY_STEP;  // tauStart holds each light's optical depth at s
   const float phaseMax = henyeyGreenstein(1.0, abs(anisotropy));  // the phase function's largest value
