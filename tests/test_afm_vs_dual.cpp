@@ -323,9 +323,7 @@ TEST(Lights, CubeMapsLeftToThePresetTakeItsCubeSize) {
 // Several lights' maps reach the camera pass stacked in one texture, kept for the next render
 // with the same maps: a render whose maps differ, even by one light, must not read the kept
 // stack, and one with the same maps reads it. Renders through built maps, twice in a row for
-// each of two pairs of suns that share one, each equal to the sum of its suns alone, within the
-// thousandth of the image's mean that the refining pass may leave out (camera.comp, leftOut):
-// it picks its pixels by each image's own mean.
+// each of two pairs of suns that share one, each equal to the sum of its suns alone.
 TEST(Lights, TheStackedMapsFollowTheLightsFromRenderToRender) {
   Volume volume = loadVolume(dataDir() / "ImageEngine_cortex_smoke.vdb");
   GpuVolume gpu = renderer().upload(volume);
@@ -344,7 +342,7 @@ TEST(Lights, TheStackedMapsFollowTheLightsFromRenderToRender) {
   for (int render = 0; render < 8; ++render) {
     const bool isAb = render % 4 < 2;
     Image image = isAb ? renderer().render(gpu, ab, {&mapA, &mapB}, times) : renderer().render(gpu, ac, {&mapA, &mapC}, times);
-    EXPECT_LT(relativeRmse(image, isAb ? sumAb : sumAc), 1e-3) << "render " << render;
+    EXPECT_LT(relativeRmse(image, isAb ? sumAb : sumAc), 1e-4) << "render " << render;
   }
 }
 
