@@ -481,6 +481,14 @@ uniform int firstChunk, lastChunk;
 uniform int chunkIterations;
 uniform int skipEmpty, earlyStop;  // RenderTuning: both 1 unless a benchmark measures them
 
+#ifdef LOCAL_LIGHTS
+// How close the rest of the view ray, entry + t dir for t in [s, sEnd], passes light i's point.
+float distanceToRest(int i, vec3 entry, vec3 dir, float s, float sEnd) {
+  vec3 rel = lights[i].position.xyz - entry;
+  return length(rel - clamp(dot(rel, dir), s, sEnd) * dir);
+}
+#endif
+
 // The most the rest of the view ray, [s, sEnd], can add per unit of view transmittance where it
 // starts: each light's in-scattering at the phase function's largest value (a point or spot
 // light's E / r^2 at r, its distance from the rest; `scattering` 0 leaves it out), and its
@@ -493,8 +501,7 @@ float restBound(vec3 entry, vec3 dir, float s, float sEnd, float phaseMax, float
     float E = max(lights[i].radiance.r, max(lights[i].radiance.g, lights[i].radiance.b));
 #ifdef LOCAL_LIGHTS
     if (int(lights[i].radiance.w) != 0) {
-      vec3 rel = lights[i].position.xyz - entry;
-      float r = length(rel - clamp(dot(rel, dir), s, sEnd) * dir);
+      float r = distanceToRest(i, entry, dir, s, sEnd);
       E /= max(r * r, sceneEpsilon * sceneEpsilon);
     }
 #endif
@@ -523,8 +530,7 @@ bool restMatters(float viewT, vec3 entry, vec3 dir, float s, float sEnd, float p
   const float diagonal = 1e5 * sceneEpsilon;
   for (int i = 0; i < LIGHT_COUNT; ++i)
     if (int(lights[i].radiance.w) != 0) {
-      vec3 rel = lights[i].position.xyz - entry;
-      float r = length(rel - clamp(dot(rel, dir), s, sEnd) * dir) / diagonal;
+      float r = distanceToRest(i, entry, dir, s, sEnd) / diagonal;
       if (viewT > threshold * r * r) return true;
     }
 #endif
