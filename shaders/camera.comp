@@ -105,8 +105,8 @@ float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
   return solidHit(x + normal * sceneEpsilon * 10.0, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
 }
 
-// Optical depth from x toward light i by a light march (dual's, and the refining pass's for a
-// solid, whose light the first march took past a map's cut).
+// Optical depth from x toward light i by a light march: dual's at every sample, and both
+// methods' at a solid's point (see main).
 float marchOpticalDepth(int i, vec3 x) {
   vec3 toLight;
   float distance;
@@ -225,14 +225,6 @@ bool perspectiveMapCoord(int i, vec3 x, out vec3 uvFace, out float s) {
   return lights[i].params.y == 1.0 && (lights[i].lightFromLocal * vec4(x, 1.0)).z > 0.0;
 }
 
-// Optical depth from x toward light i, read from its map (0 outside it), and its tail.
-float lightOpticalDepth(int i, vec3 x, out vec3 tail) {
-  vec3 uvFace;
-  float s, texelWorld;
-  tail = vec3(0.0);
-  return mapCoord(lights[i], x, uvFace, s, texelWorld) ? mapOpticalDepth(i, uvFace, s, tail) : 0.0;
-}
-
 // Visibility of light i through the solids. The shadow map answers where it is sure: the four
 // texels around x agree, each solid depth clearly beyond x (lit) or clearly before it
 // (shadowed). Elsewhere (a shadow's edge, a lit surface, the map's border, outside the map) an
@@ -258,13 +250,6 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
 }
 
 #else
-
-// Optical depth from x toward light i by a light march (the classical dual ray marching); it
-// has no tail (addTails).
-float lightOpticalDepth(int i, vec3 x, out vec3 tail) {
-  tail = vec3(0.0);
-  return marchOpticalDepth(i, x);
-}
 
 float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
 #ifdef SOLIDS
@@ -374,7 +359,7 @@ float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s, out vec3 tail) {
   return inMap ? mapOpticalDepth(i, uvFace, depth, tail) : 0.0;
 #endif
 #else
-  return lightOpticalDepth(i, entry + s * dir, tail);
+  return marchOpticalDepth(i, entry + s * dir);  // the classical dual ray marching: no tail
 #endif
 }
 
@@ -386,11 +371,10 @@ float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s, out vec3 tail) {
 // the first TAU_CUT of each ray; past it a lookup goes on at the last segment's slope, a guess
 // (tail = (cutShare, the depth past the cut, the slope) from mapOpticalDepth). A step whose two
 // ends lie past a cut gathers light through that guess, which may be off by as much as it
-// gives, and the first march adds it to the pixel's leftOut (as a solid's light read past a
-// cut). The REFINE pass, which takes the pixels whose leftOut matters (Renderer::render: a
-// camera inside a dense cloud lit through tau far past the cut sees nothing else), marches the
-// rest of tau from x toward the light back to the cut's depth instead, so that it converges as a
-// light march does. Only that pass holds the tail's march: llvmpipe took the first march 1.5x
+// gives, and the first march adds it to the pixel's leftOut. The REFINE pass, which takes the
+// pixels whose leftOut matters (Renderer::render: a camera inside a dense cloud lit through tau
+// far past the cut sees nothing else), marches the rest of tau from x toward the light back to
+// the cut's depth instead, so that it converges as a light march does. Only that pass holds the tail's march: llvmpipe took the first march 1.5x
 // as long with it in the march loop, tails or not.
 #if defined(REFINE) && defined(MAP_TAILS)
 // The tails of every light's lookup at x, marched at once: one loop over steps around unrolled
@@ -471,8 +455,7 @@ layout(rgba32f, binding = 1) uniform image2D marchState;    // radiance rgb, vie
 layout(rgba32f, binding = 2) uniform image2D marchRange;    // s, sEnd, tauStart valid, done
 layout(rgba32f, binding = 3) uniform image2D lightDepthsA;  // tauStart of lights 0-3
 layout(rgba32f, binding = 4) uniform image2D lightDepthsB;  // tauStart of lights 4-7
-// leftOut; the pixel's mean over its channels less it (at least 0), what the pixel is at least;
-// the solid's share of leftOut.
+// leftOut; the pixel's mean over its channels less it (at least 0), what the pixel is at least.
 layout(rgba32f, binding = 5) uniform image2D leftOutImage;
 uniform float refineAbove;  // REFINE: the leftOut above which a pixel is marched again
 uniform float stopBelow;    // REFINE: what the rest of a ray may add where the march stops
@@ -572,7 +555,7 @@ void main() {
   }
   // The first march's bound on what it left out: the light gathered through lookups past a
   // map's cut (MAP_TAILS), and what an early stop adds behind the medium (restMatters).
-  float leftOut = 0.0, solidLeftOut = 0.0;  // solidLeftOut: the solid's share of leftOut
+  float leftOut = 0.0;
   bool haveStart = LOOKUP_EVERY_STEP;  // tauStart holds each light's optical depth at s
   const float phaseMax = henyeyGreenstein(1.0, abs(anisotropy));  // the phase function's largest value
   startRay(entry, dir);
@@ -583,14 +566,6 @@ void main() {
     const vec4 first = imageLoad(leftOutImage, pixel);
     if (!(first.r > refineAbove)) return;  // what it left out does not matter
     addCount(REFINED_RAYS, 1u);
-    if (first.r == first.b) {
-      // Only its solid's light: the medium as the first march left it (marchState), the
-      // solid's light marched.
-      vec4 state = imageLoad(marchState, pixel);
-      radiance = state.rgb;
-      viewT = state.a;
-      s = sEnd;
-    }
 #else
     if (!(box.y > t0)) addCount(MISSED_BOX, 1u);
 #endif
@@ -774,43 +749,30 @@ void main() {
     vec3 n = solidNormal;
     vec3 shaded = vec3(0.0), lit[MAX_LIGHTS];
     const vec3 above = x + n * sceneEpsilon * 10.0;
+    // The medium's optical depth toward each light is marched, in afm too: a surface point
+    // needs it once a light, not once a step, and a map's four texels blend light rays that
+    // may pass on either side of a hard edge (the medium box's, seen edge-on from the light),
+    // which a surface shows at full contrast (docs/RENDERING.md, "Solids").
     float tau[MAX_LIGHTS];
-    vec3 tail[MAX_LIGHTS];
     for (int i = 0; i < LIGHT_COUNT; ++i) {
       vec3 toLight;
       float distance;
       lit[i] = lightArrival(i, x, toLight, distance) * max(0.0, dot(n, toLight));
       tau[i] = 0.0;
-      tail[i] = vec3(0.0);
       if (lit[i] == vec3(0.0)) continue;  // facing away, or outside a spot's cone
       lit[i] *= lightVisibility(i, x, n, toLight, distance);
       if (lit[i] == vec3(0.0)) continue;
-#if defined(REFINE) && defined(MAP_TAILS)
-      tau[i] = marchOpticalDepth(i, above);  // exact: its tail, and no blend of texels
-#else
-      tau[i] = lightOpticalDepth(i, above, tail[i]);
-#endif
+      tau[i] = marchOpticalDepth(i, above);
     }
-    for (int i = 0; i < LIGHT_COUNT; ++i) {
-      vec3 light = lit[i] * exp(-tau[i]);
-      shaded += light;
-#if defined(MAP_TAILS) && !defined(REFINE)
-      // Past a cut the slope's guess may be off by as much as it gives.
-      vec3 seen = viewT * solidAlbedo / PI * light;
-      if (tail[i].x > 0.0) solidLeftOut += max(seen.r, max(seen.g, seen.b));
-#endif
-    }
+    for (int i = 0; i < LIGHT_COUNT; ++i) shaded += lit[i] * exp(-tau[i]);
     behind = solidAlbedo / PI * shaded;
     alpha = 1.0;
   }
   imageStore(marchRange, pixel, vec4(s, sEnd, 0.0, 1.0));
   const vec3 pixelRadiance = max(radiance + viewT * behind, vec3(0.0));
 #ifndef REFINE
-  // The refining pass may take the medium as it is here: see firstChunk.
-  leftOut += solidLeftOut;
   const vec3 atLeast = max(pixelRadiance - leftOut, vec3(0.0));
-  imageStore(leftOutImage, pixel, vec4(leftOut, (atLeast.r + atLeast.g + atLeast.b) / 3.0, solidLeftOut, 0.0));
-  imageStore(marchState, pixel, vec4(radiance, viewT));
+  imageStore(leftOutImage, pixel, vec4(leftOut, (atLeast.r + atLeast.g + atLeast.b) / 3.0, 0.0, 0.0));
 #endif
   imageStore(outImage, pixel, vec4(pixelRadiance, clamp(alpha, 0.0, 1.0)));
 }
