@@ -493,6 +493,39 @@ float restBound(vec3 entry, vec3 dir, float s, float sEnd, float phaseMax, float
   return bound;
 }
 
+#ifdef LOCAL_LIGHTS
+// The view step from s, at most dt long, near point and spot lights in a medium of extinction up
+// to sigmaMax: at most k times the larger of its distance r from each light and a twentieth of
+// a mean free path, with k = 38.4 / view_steps (a tenth at `final`'s 384), so that it converges
+// as the view steps grow. A step integrates E / r^2 exactly (pointLightStep) but takes sigma at
+// its midpoint, the view transmittance as if E were even along it, and the light's tau linear
+// between its ends, which near a light has a kink (tau grows as sigma r); in a dense medium
+// that darkened the glow around a light inside it by a few percent where it outshines the rest
+// of the image (random seeds 227 and 530, docs/VALIDATION.md). A ray pays a few dozen steps more
+// near each light it passes, and none where a mean free path is longer than its steps.
+float nearLightK() { return 38.4 * viewStepWorld / (1e5 * sceneEpsilon); }  // the diagonal: see restMatters
+
+float stepNearLights(vec3 entry, vec3 dir, float s, float dt, float sigmaMax) {
+  for (int i = 0; i < LIGHT_COUNT; ++i) {
+    if (int(lights[i].radiance.w) == 0) continue;
+    float r = distanceToRest(i, entry, dir, s, s + dt);
+    dt = min(dt, max(nearLightK() * max(r, 0.05 / sigmaMax), minStepWorld));
+  }
+  return dt;
+}
+
+// Whether stepNearLights may shorten any step of the ray: whether its line passes a point or
+// spot light closer than its longest step over k. Most rays pass none, and skip it.
+bool passesNearLights(vec3 entry, vec3 dir) {
+  for (int i = 0; i < LIGHT_COUNT; ++i) {
+    vec3 rel = lights[i].position.xyz - entry;
+    if (int(lights[i].radiance.w) != 0 && nearLightK() * length(rel - dot(rel, dir) * dir) < float(SUBSTEPS) * viewStepWorld)
+      return true;
+  }
+  return false;
+}
+#endif
+
 // Whether the rest of the view ray, [s, sEnd] at view transmittance viewT, is marched (the
 // early stop, RenderTuning::earlyStop). From a sun it adds at most viewT albedo p E, so it is
 // left out below viewT 1e-4. A point or spot light that the rest passes at r gives it up to
@@ -559,6 +592,9 @@ void main() {
   bool haveStart = LOOKUP_EVERY_STEP;  // tauStart holds each light's optical depth at s
   const float phaseMax = henyeyGreenstein(1.0, abs(anisotropy));  // the phase function's largest value
   startRay(entry, dir);
+#ifdef LOCAL_LIGHTS
+  const bool nearLights = passesNearLights(entry, dir);
+#endif
   if (firstChunk == 1) {
     vec3 n, a;
     sEnd = min(box.y, solidHit(origin, dir, 0.0, 1e30, n, a)) - t0;
@@ -619,6 +655,16 @@ void main() {
       h = max(STEP_OPTICAL_DEPTH / blockSigma, minStepWorld);
       dt = float(SUBSTEPS) * h;
       first = ov + (s + 0.5 * h) * dv;
+    }
+#endif
+#ifdef LOCAL_LIGHTS
+    if (nearLights && blockMax != 0u) {
+      float near = stepNearLights(entry, dir, s, dt, densityScale * uintBitsToFloat(blockMax));
+      if (near < dt) {
+        dt = near;
+        h = dt / float(SUBSTEPS);
+        first = ov + (s + 0.5 * h) * dv;
+      }
     }
 #endif
     vec3 subStep = h * dv;  // sub-step j samples at first + j subStep

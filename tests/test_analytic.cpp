@@ -232,13 +232,17 @@ TEST(Analytic, ZeroDensityScaleRendersExactlyTheBackground) {
 namespace haze::test {
 namespace {
 
-// A point light inside a thin homogeneous cube, a view ray passing a fraction of a voxel from
-// it: SPEC §1's E = I / r^2 with no clamp of r. With sigma L << 1 both transmittances are ~1,
-// so for an isotropic point light the pixel is sigma_s I / (4 pi) * int dt / r^2 = sigma_s I
-// / (4 pi d) (phi1 - phi0), phi the angle seen from the light. A clamp of r at half a voxel
-// would take most of it away. The phase function (g = 0.9) and a spot cone whose edges the ray
-// crosses vary as fast as 1 / r^2 near the light, and are integrated with it. Rays 10 voxels
-// down to 0.01 voxel from the light, both methods at `final`, within 0.1% (issue 11 asks 0.5%).
+// A point light inside a homogeneous cube, a view ray passing a fraction of a voxel from it:
+// SPEC §1's E = I / r^2 with no clamp of r. In a thin cube (sigma L << 1) both transmittances
+// are ~1, so for an isotropic point light the pixel is sigma_s I / (4 pi) * int dt / r^2 =
+// sigma_s I / (4 pi d) (phi1 - phi0), phi the angle seen from the light. A clamp of r at half a
+// voxel would take most of it away. The phase function (g = 0.9) and a spot cone whose edges
+// the ray crosses vary as fast as 1 / r^2 near the light, and are integrated with it. In a
+// dense cube (optical depth 4 from the light to each face) the light's transmittance falls by
+// e^-sigma r over the glow around the light, which `final`'s view steps took as linear across
+// each step until they shrank near lights: 0.25-1.1% too dark at 0.01 voxel (as in random
+// seeds 227 and 530 of test_reference). Rays 10 voxels down to 0.01 voxel from the light, both
+// methods at `final`, within 0.1% (thin; issue 11 asks 0.5%) and 0.3% (dense).
 struct NearLightCase {
   const char* name;
   LightType type;
@@ -247,12 +251,13 @@ struct NearLightCase {
 
 TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
   const int n = 32;
-  const double h = 1.0 / 32, sigma = 1e-3, albedo = 0.9;
+  const double h = 1.0 / 32, albedo = 0.9;
   auto file = homogeneousCube(n, h);
   const glm::dvec3 light(0.5 - 0.5 * h, 0.5 - 0.5 * h, 0.5 - 0.5 * h);  // the cube's centre
   const NearLightCase cases[] = {{"point", LightType::Point, 0.0},
                                  {"point, g = 0.9", LightType::Point, 0.9},
                                  {"spot down -z, 30-45 degrees", LightType::Spot, 0.0}};
+  for (const double sigma : {1e-3, 8.0})
   for (const NearLightCase& c : cases)
     for (double d : {10 * h, 1 * h, 0.3 * h, 0.01 * h}) {
       Light lamp;
@@ -264,10 +269,17 @@ TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
       lamp.outerDeg = 45;
       // The ray crosses voxel centres z = 0 .. 1 - h, and past them the trilinear ramps to the
       // empty voxels at -h and 1, where the density falls linearly to 0. The integral of
-      // rho(z) E p along it, times both transmittances (first order: the light's path r and
-      // the view's from z = 1), by Simpson's rule on a grid 60 times finer than the nearest d.
-      // At z the light travels along (x - light) / r; the camera is toward +z.
+      // rho(z) E p along it, times both transmittances, by Simpson's rule on a grid 60 times
+      // finer than the nearest d. At z the light travels along (x - light) / r; the camera is
+      // toward +z. rho depends on z alone near the ray, so the light's optical depth from z is
+      // sigma (r / |z - light.z|) |P(z) - P(light.z)|, P the integral of rho from -h, and the
+      // view's sigma (P(1) - P(z)).
       auto rho = [&](double z) { return std::clamp(std::min(z + h, 1 - z) / h, 0.0, 1.0); };
+      auto P = [&](double z) {
+        if (z < 0) return std::pow(std::max(z + h, 0.0), 2) / (2 * h);
+        if (z < 1 - h) return h / 2 + z;
+        return 1 - std::pow(1 - std::min(z, 1.0), 2) / (2 * h);
+      };
       auto cone = [&](double cosAxis) {
         if (c.type != LightType::Spot) return 1.0;
         const double lo = std::cos(glm::radians(lamp.outerDeg)), hi = std::cos(glm::radians(lamp.innerDeg));
@@ -280,8 +292,10 @@ TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
       for (int k = 0; k <= panels; ++k) {
         const double z = zLo + k * dz, r2 = d * d + (z - light.z) * (z - light.z), r = std::sqrt(r2);
         const double travelZ = (z - light.z) / r;
+        const double dz0 = std::abs(z - light.z);
+        const double tauLight = sigma * (dz0 > 1e-12 ? r / dz0 * std::abs(P(z) - P(light.z)) : r * rho(z));
         const double f = rho(z) / r2 * cone(-travelZ) * henyeyGreenstein(travelZ, c.anisotropy) *
-                         std::exp(-sigma * (r + (zHi - z)));
+                         std::exp(-tauLight - sigma * (P(zHi) - P(z)));
         integral += f * (k == 0 || k == panels ? 1 : k % 2 ? 4 : 2);
       }
       integral *= dz / 3;
@@ -303,10 +317,10 @@ TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
         scene.output.width = scene.output.height = 1;
         Image image = renderFile(file, scene);
         const double actual = image.at(0, 0, 0);
-        std::cout << c.name << ", " << methodName(method) << ", d = " << d / h << " voxel: " << actual
-                  << " (expected " << expected << ", " << (actual / expected - 1) * 100 << "%)\n";
-        EXPECT_NEAR(actual, expected, 1e-3 * expected)
-            << c.name << ", " << methodName(method) << ", d = " << d / h << " voxel";
+        std::cout << c.name << ", sigma " << sigma << ", " << methodName(method) << ", d = " << d / h
+                  << " voxel: " << actual << " (expected " << expected << ", " << (actual / expected - 1) * 100 << "%)\n";
+        EXPECT_NEAR(actual, expected, (sigma < 1 ? 1e-3 : 3e-3) * expected)
+            << c.name << ", sigma " << sigma << ", " << methodName(method) << ", d = " << d / h << " voxel";
       }
     }
 }
