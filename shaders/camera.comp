@@ -374,8 +374,9 @@ float opticalDepthOnRay(int i, vec3 entry, vec3 dir, float s, out vec3 tail) {
 // gives, and the first march adds it to the pixel's leftOut. The REFINE pass, which takes the
 // pixels whose leftOut matters (Renderer::render: a camera inside a dense cloud lit through tau
 // far past the cut sees nothing else), marches the rest of tau from x toward the light back to
-// the cut's depth instead, so that it converges as a light march does. Only that pass holds the tail's march: llvmpipe took the first march 1.5x
-// as long with it in the march loop, tails or not.
+// the cut's depth instead, so that it converges as a light march does. Only that pass holds the
+// tail's march: llvmpipe took the first march 1.5x as long with it in the march loop, tails or
+// not.
 #if defined(REFINE) && defined(MAP_TAILS)
 // The tails of every light's lookup at x, marched at once: one loop over steps around unrolled
 // loops over the lights (a loop in each light's lookup probably kept llvmpipe from unrolling
@@ -519,8 +520,8 @@ float stepNearLights(vec3 entry, vec3 dir, float s, float dt, float sigmaMax) {
 bool passesNearLights(vec3 entry, vec3 dir) {
   for (int i = 0; i < LIGHT_COUNT; ++i) {
     vec3 rel = lights[i].position.xyz - entry;
-    if (int(lights[i].radiance.w) != 0 && nearLightK() * length(rel - dot(rel, dir) * dir) < float(SUBSTEPS) * viewStepWorld)
-      return true;
+    float lineDistance = length(rel - dot(rel, dir) * dir);
+    if (int(lights[i].radiance.w) != 0 && nearLightK() * lineDistance < float(SUBSTEPS) * viewStepWorld) return true;
   }
   return false;
 }
