@@ -260,6 +260,39 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
 }
 #endif
 
+#ifdef SOLIDS
+// Light i's visibility through the solids at x in the medium (0 or 1).
+float visibilityAt(int i, vec3 x) {
+  vec3 toLight;
+  float distance;
+  lightArrival(i, x, toLight, distance);
+  return lightVisibility(i, x, vec3(0.0), toLight, distance);
+}
+
+// The lit share of the view step [s, s + dt] for light i, from its visibility at the step's
+// ends: where they differ a shadow's edge crosses the step. The first march takes half, and
+// adds the light it gathers there to the pixel's leftOut, since the share may be anything; the
+// REFINE pass finds the edge by bisection, to 1/32 of the step, so the first march holds no
+// loop for it and pixels whose edges matter little are not marched again. Taken at the step's
+// midpoint instead, a dense medium lit past a shadow's edge converged only at first order with
+// the view steps (random seed 542, docs/VALIDATION.md: 2.0% at `final`).
+float litShare(int i, vec3 entry, vec3 dir, float s, float dt, float atStart, float atEnd) {
+  if (atStart == atEnd) return atEnd;
+#ifdef REFINE
+  float a = 0.0, b = 1.0;  // the edge lies between these shares of the step
+  for (int k = 0; k < 5; ++k) {
+    float m = 0.5 * (a + b);
+    if (visibilityAt(i, entry + (s + m * dt) * dir) == atStart) a = m;
+    else b = m;
+  }
+  float edge = 0.5 * (a + b);
+  return atStart == 1.0 ? edge : 1.0 - edge;
+#else
+  return 0.5;
+#endif
+}
+#endif
+
 // The mean over the view step [s0, s1] (ray entry + s dir) of E(x) p(cos theta) for point or
 // spot light i, without any clamp of r. Seen from the light, a point at angle phi along the
 // ray has r = d / cos(phi) and dt = d dphi / cos^2(phi), so the inverse square integrates
@@ -641,6 +674,9 @@ void main() {
   // advances by more than a float ulp.
   vec3 ov = (voxelFromLocal * vec4(entry, 1.0)).xyz;
   vec3 dv = mat3(voxelFromLocal) * dir;
+#ifdef SOLIDS
+  float visibleAtS[MAX_LIGHTS], visibleWhere = -1.0;  // each light's visibility at s = visibleWhere
+#endif
   const float sDone = sEnd - 1e-3 * min(viewStepWorld, sEnd);
   uint sampleCount = 0u, skipCount = 0u;
   float stepCap = viewStepWorld;  // the sub-step, below the view step after an optically thick one
@@ -723,18 +759,24 @@ void main() {
       lightTRatio[i] = SUBSTEPS == 1 ? 1.0 : exp(-tauShare[i]);
       tauStart[i] = tauEnd[i];
       visible[i] = 1.0;
-#ifdef SOLIDS
-      vec3 x = entry + (s + 0.5 * dt) * dir, toLight;
-      float distance;
-      lightArrival(i, x, toLight, distance);
-      visible[i] = lightVisibility(i, x, vec3(0.0), toLight, distance);
-#endif
     }
     haveStart = true;
     if (starting) {
       for (int i = 0; i < LIGHT_COUNT; ++i) lightTStart[i] = lightTEnd[i];
       continue;
     }
+#ifdef SOLIDS
+    if (visibleWhere != s)
+      for (int i = 0; i < LIGHT_COUNT; ++i) visibleAtS[i] = visibilityAt(i, entry + s * dir);
+    for (int i = 0; i < LIGHT_COUNT; ++i) {
+      // Short of the step's end by more than the shadow ray's own offset (at most half the
+      // step): a ray that ends on a solid would otherwise see the solid's surface lit.
+      float atEnd = visibilityAt(i, entry + (s + dt - min(4.0 * sceneEpsilon, 0.5 * dt)) * dir);
+      visible[i] = litShare(i, entry, dir, s, dt, visibleAtS[i], atEnd);
+      visibleAtS[i] = atEnd;
+    }
+    visibleWhere = s + dt;
+#endif
     for (int j = 0; j < SUBSTEPS; ++j) {
       float viewStepT = exp(-sigma[j] * h);
       vec3 inScatter = vec3(0.0);
@@ -743,10 +785,11 @@ void main() {
         vec3 lit = visible[i] * lightOnStep(i, entry, dir, s + float(j) * h, s + float(j + 1) * h);
         vec3 gathered = lit * (sigma[j] * h * attenuatedPhi(sigma[j] * h + tauShare[i], lightTStart[i], tb, viewStepT));
         inScatter += gathered;
-#if defined(MAP_TAILS) && !defined(REFINE)
+#if (defined(MAP_TAILS) || defined(SOLIDS)) && !defined(REFINE)
         // Both ends past a cut: the step's light comes through the slope's guess at the tail,
-        // which may be off by as much as it gathers.
-        if (bothPastCut[i]) {
+        // which may be off by as much as it gathers; so does a step a shadow's edge crosses
+        // (litShare).
+        if (bothPastCut[i] || visible[i] == 0.5) {
           gathered *= viewT * albedo;
           leftOut += max(gathered.r, max(gathered.g, gathered.b));
         }

@@ -331,6 +331,71 @@ TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
 namespace haze::test {
 namespace {
 
+// A shadow's edge across a view ray in a dense homogeneous cube: a sun straight down, an
+// opaque box above the cube that shades every point with x below an edge xe, and one view
+// ray along +x at height y0. Past the edge each point is lit through sigma rho(x) (P(1) -
+// P(y0)), P the integral of the density from the face's ramp (as in the test above), so the
+// pixel is albedo sigma E p(90 degrees) times the integral over x > xe of rho(x) e^-(sigma P(x)
+// + tau_light(x)), by Simpson's rule. At optical depth 8 a unit the light gathered just past
+// the edge outweighs the rest, and a view step's visibility taken at its midpoint (as before
+// the nineteenth session) was up to 1.4% off at `final` (as in random seed 542 of
+// test_reference). Both methods within 0.3%, for edges at several places between the steps.
+TEST(Analytic, AShadowsEdgeAcrossAViewStepTakesItsLitShare) {
+  const int n = 32;
+  const double h = 1.0 / 32, sigma = 8, albedo = 0.9, y0 = 0.8, intensity = 3;
+  auto file = homogeneousCube(n, h);
+  auto rho = [&](double x) { return std::clamp(std::min(x + h, 1 - x) / h, 0.0, 1.0); };
+  auto P = [&](double x) {
+    if (x < 0) return std::pow(std::max(x + h, 0.0), 2) / (2 * h);
+    if (x < 1 - h) return h / 2 + x;
+    return 1 - std::pow(1 - std::min(x, 1.0), 2) / (2 * h);
+  };
+  for (const double edge : {0.2031, 0.3127, 0.4419, 0.5554}) {
+    const int panels = 100000;
+    const double dx = (1 - edge) / panels;
+    double integral = 0;
+    for (int k = 0; k <= panels; ++k) {
+      const double x = edge + k * dx;
+      const double tauLight = sigma * rho(x) * (1 - P(y0));  // a trilinear cube's density is rho(x) rho(y) rho(z)
+      integral += rho(x) * std::exp(-sigma * P(x) - tauLight) * (k == 0 || k == panels ? 1 : k % 2 ? 4 : 2);
+    }
+    integral *= dx / 3;
+    const double expected = albedo * sigma * intensity * henyeyGreenstein(0, 0) * integral;
+    for (Method method : {Method::Afm, Method::Dual}) {
+      Scene scene;
+      scene.method = method;
+      scene.densityScale = sigma;
+      scene.albedo = glm::dvec3(albedo);
+      Light sun;
+      sun.direction = {0, -1, 0};
+      sun.intensity = intensity;
+      scene.lights = {sun};
+      Solid box;
+      box.type = SolidType::Box;
+      box.a = {-1, 1.2, -1};
+      box.b = {edge, 1.5, 2};
+      scene.solids = {box};
+      Camera camera;
+      camera.position = {-2, y0, 0.5 - 0.5 * h};
+      camera.forward = {1, 0, 0};
+      camera.fovYDeg = 1e-3;
+      scene.camera = camera;
+      scene.quality = qualityPreset("final");
+      scene.output.width = scene.output.height = 1;
+      const double actual = renderFile(file, scene).at(0, 0, 0);
+      std::cout << "edge at x = " << edge << ", " << methodName(method) << ": " << actual << " (expected " << expected
+                << ", " << (actual / expected - 1) * 100 << "%)\n";
+      EXPECT_NEAR(actual, expected, 3e-3 * expected) << "edge at x = " << edge << ", " << methodName(method);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace haze::test
+
+namespace haze::test {
+namespace {
+
 // SPEC §1's emission in a homogeneous cube seen along an axis, no lights: with j and sigma
 // constant along the ray, L = j (1 - e^{-sigma L}) / sigma, and j L where sigma = 0 (an
 // emitting grid where the density grid is empty still shows). Both methods.
