@@ -108,10 +108,11 @@ double angularPart(const Scene& scene) {
 }
 
 // The first march bounds what it left out of each pixel (camera.comp, leftOut): the light
-// gathered through lookups past a map's cut, and what an early stop adds behind the medium. The
-// pixels with the largest bounds are marched again (the REFINE pass: their tails marched too,
-// each lookup adding a light march, all lights at once, a shadow's edge across a step found by
-// bisection, and the rest of each ray while it could add stopBelow), until the bounds left amount to at most a thousandth of the image's mean as
+// gathered through lookups past a map's cut and on steps a shadow's edge crosses, and what an
+// early stop adds behind the medium. The pixels with the largest bounds are marched again (the
+// REFINE pass: their tails marched too, each lookup adding a light march, all lights at once, a
+// shadow's edge across a step found by bisection, and the rest of each ray while it could add
+// stopBelow), until the bounds left amount to at most a thousandth of the image's mean as
 // relative RMSE: those above `above`, none where all fit. The mean is taken at its least, each
 // pixel less its bound, since a pixel that left much out may be far too bright.
 struct Refinement {
