@@ -621,7 +621,8 @@ void main() {
     pastCut[i] = false;
   }
   // The first march's bound on what it left out: the light gathered through lookups past a
-  // map's cut (MAP_TAILS), and what an early stop adds behind the medium (restMatters).
+  // map's cut (MAP_TAILS) and on steps a shadow's edge crosses (litShare), and what an early
+  // stop adds behind the medium (restMatters).
   float leftOut = 0.0;
   bool haveStart = LOOKUP_EVERY_STEP;  // tauStart holds each light's optical depth at s
   const float phaseMax = henyeyGreenstein(1.0, abs(anisotropy));  // the phase function's largest value
