@@ -537,7 +537,7 @@ float restBound(vec3 entry, vec3 dir, float s, float sEnd, float phaseMax, float
 // that darkened the glow around a light inside it by a few percent where it outshines the rest
 // of the image (random seeds 227 and 530, docs/VALIDATION.md). A ray pays a few dozen steps more
 // near each light it passes, and none where a mean free path is longer than its steps.
-float nearLightK() { return 38.4 * viewStepWorld / (1e5 * sceneEpsilon); }  // the diagonal: see restMatters
+float nearLightK() { return 38.4 * viewStepWorld / boxDiagonal(); }
 
 float stepNearLights(vec3 entry, vec3 dir, float s, float dt, float sigmaMax) {
   for (int i = 0; i < LIGHT_COUNT; ++i) {
@@ -577,7 +577,7 @@ bool restMatters(float viewT, vec3 entry, vec3 dir, float s, float sEnd, float p
   return viewT * restBound(entry, dir, s, sEnd, phaseMax, 1.0) > stopBelow;
 #else
 #ifdef LOCAL_LIGHTS
-  const float diagonal = 1e5 * sceneEpsilon;
+  const float diagonal = boxDiagonal();
   for (int i = 0; i < LIGHT_COUNT; ++i)
     if (int(lights[i].radiance.w) != 0) {
       float r = distanceToRest(i, entry, dir, s, sEnd) / diagonal;

@@ -20,6 +20,7 @@ uniform vec3 atlasTexel;      // SPARSE: 1 / the atlas's size in texels
 uniform float densityScale;
 uniform int volumeEmpty;      // 1: no medium at all
 uniform float sceneEpsilon;   // world length far below any feature (1e-5 of the box diagonal)
+float boxDiagonal() { return 1e5 * sceneEpsilon; }  // the medium box's diagonal, world units
 
 struct LightData {
   vec4 radiance;        // rgb: color * intensity; w: type (0 directional, 1 point, 2 spot)

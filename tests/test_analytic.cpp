@@ -27,6 +27,17 @@ std::filesystem::path homogeneousCube(int n, double h) {
   return writeVdb("cube" + std::to_string(n) + ".vdb", {spec});
 }
 
+// Along an axis of the unit cube homogeneousCube(1 / h, h) makes: its density at x (1 on the
+// voxel centres 0 .. 1 - h, falling linearly to 0 at -h and 1), and that density's integral
+// from -h to x. A trilinear cube's density is the product of the three axes'.
+double cubeDensity(double x, double h) { return std::clamp(std::min(x + h, 1 - x) / h, 0.0, 1.0); }
+
+double cubeDensityIntegral(double x, double h) {
+  if (x < 0) return std::pow(std::max(x + h, 0.0), 2) / (2 * h);
+  if (x < 1 - h) return h / 2 + x;
+  return 1 - std::pow(1 - std::min(x, 1.0), 2) / (2 * h);
+}
+
 TEST(Analytic, HomogeneousCubeAlphaIsOneMinusExpOfOpticalDepth) {
   const int n = 32;
   const double h = 1.0 / 32, sigma = 1.5;  // optical depth 1.5 along an axis
@@ -274,12 +285,8 @@ TEST(Analytic, PointAndSpotLightsNextToTheViewRayAreIntegratedExactly) {
       // toward +z. rho depends on z alone near the ray, so the light's optical depth from z is
       // sigma (r / |z - light.z|) |P(z) - P(light.z)|, P the integral of rho from -h, and the
       // view's sigma (P(1) - P(z)).
-      auto rho = [&](double z) { return std::clamp(std::min(z + h, 1 - z) / h, 0.0, 1.0); };
-      auto P = [&](double z) {
-        if (z < 0) return std::pow(std::max(z + h, 0.0), 2) / (2 * h);
-        if (z < 1 - h) return h / 2 + z;
-        return 1 - std::pow(1 - std::min(z, 1.0), 2) / (2 * h);
-      };
+      auto rho = [&](double z) { return cubeDensity(z, h); };
+      auto P = [&](double z) { return cubeDensityIntegral(z, h); };
       auto cone = [&](double cosAxis) {
         if (c.type != LightType::Spot) return 1.0;
         const double lo = std::cos(glm::radians(lamp.outerDeg)), hi = std::cos(glm::radians(lamp.innerDeg));
@@ -334,7 +341,7 @@ namespace {
 // A shadow's edge across a view ray in a dense homogeneous cube: a sun straight down, an
 // opaque box above the cube that shades every point with x below an edge xe, and one view
 // ray along +x at height y0. Past the edge each point is lit through sigma rho(x) (P(1) -
-// P(y0)), P the integral of the density from the face's ramp (as in the test above), so the
+// P(y0)), P the integral of the density from the face's ramp (cubeDensityIntegral), so the
 // pixel is albedo sigma E p(90 degrees) times the integral over x > xe of rho(x) e^-(sigma P(x)
 // + tau_light(x)), by Simpson's rule. At optical depth 8 a unit the light gathered just past
 // the edge outweighs the rest, and a view step's visibility taken at its midpoint (as before
@@ -344,19 +351,15 @@ TEST(Analytic, AShadowsEdgeAcrossAViewStepTakesItsLitShare) {
   const int n = 32;
   const double h = 1.0 / 32, sigma = 8, albedo = 0.9, y0 = 0.8, intensity = 3;
   auto file = homogeneousCube(n, h);
-  auto rho = [&](double x) { return std::clamp(std::min(x + h, 1 - x) / h, 0.0, 1.0); };
-  auto P = [&](double x) {
-    if (x < 0) return std::pow(std::max(x + h, 0.0), 2) / (2 * h);
-    if (x < 1 - h) return h / 2 + x;
-    return 1 - std::pow(1 - std::min(x, 1.0), 2) / (2 * h);
-  };
+  auto rho = [&](double x) { return cubeDensity(x, h); };
+  auto P = [&](double x) { return cubeDensityIntegral(x, h); };
   for (const double edge : {0.2031, 0.3127, 0.4419, 0.5554}) {
     const int panels = 100000;
     const double dx = (1 - edge) / panels;
     double integral = 0;
     for (int k = 0; k <= panels; ++k) {
       const double x = edge + k * dx;
-      const double tauLight = sigma * rho(x) * (1 - P(y0));  // a trilinear cube's density is rho(x) rho(y) rho(z)
+      const double tauLight = sigma * rho(x) * (1 - P(y0));  // rho(y) = 1 around the ray
       integral += rho(x) * std::exp(-sigma * P(x) - tauLight) * (k == 0 || k == panels ? 1 : k % 2 ? 4 : 2);
     }
     integral *= dx / 3;
