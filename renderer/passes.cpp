@@ -20,6 +20,9 @@ Buffer solidsBuffer(const Scene& scene, const GpuVolume& volume) {
   std::vector<SolidGpu> solids;
   for (const Solid& s : scene.solids) {
     glm::dvec3 a = s.a - volume.originWorld;
+    // A plane by its point nearest the local origin: a point given far off would cost its
+    // hits the float precision the shaders' offsets off surfaces count on.
+    if (s.type == SolidType::Plane) a = s.b * glm::dot(a, s.b);
     glm::dvec3 b = s.type == SolidType::Box ? s.b - volume.originWorld : s.b;
     solids.push_back({glm::vec4(glm::vec3(a), float(int(s.type))), glm::vec4(glm::vec3(b), float(s.radius)),
                       glm::vec4(glm::vec3(s.albedo), 0)});

@@ -99,10 +99,11 @@ vec3 lightArrival(int i, vec3 x, out vec3 toLight, out float distance) {
 #endif
 }
 
-// Exact visibility of a light through the solids along a ray from x (offset off surfaces).
-float castShadowRay(vec3 x, vec3 normal, vec3 toLight, float distance) {
+// Exact visibility of a light through the solids along a ray from x + lift (a surface point is
+// lifted off its surface, see main).
+float castShadowRay(vec3 x, vec3 lift, vec3 toLight, float distance) {
   vec3 n, a;
-  return solidHit(x + normal * sceneEpsilon * 10.0, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
+  return solidHit(x + lift, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
 }
 
 // Optical depth from x toward light i by a light march: dual's at every sample, and both
@@ -229,7 +230,7 @@ bool perspectiveMapCoord(int i, vec3 x, out vec3 uvFace, out float s) {
 // texels around x agree, each solid depth clearly beyond x (lit) or clearly before it
 // (shadowed). Elsewhere (a shadow's edge, a lit surface, the map's border, outside the map) an
 // exact ray is cast, so the map's texels never blur or shift a shadow.
-float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
+float lightVisibility(int i, vec3 x, vec3 lift, vec3 toLight, float distance) {
 #ifndef SOLIDS
   return 1.0;
 #else
@@ -245,15 +246,15 @@ float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) 
       if (all(lessThan(depths, vec4(s - margin)))) return 0.0;
     }
   }
-  return castShadowRay(x, normal, toLight, distance);
+  return castShadowRay(x, lift, toLight, distance);
 #endif
 }
 
 #else
 
-float lightVisibility(int i, vec3 x, vec3 normal, vec3 toLight, float distance) {
+float lightVisibility(int i, vec3 x, vec3 lift, vec3 toLight, float distance) {
 #ifdef SOLIDS
-  return castShadowRay(x, normal, toLight, distance);
+  return castShadowRay(x, lift, toLight, distance);
 #else
   return 1.0;
 #endif
@@ -839,7 +840,10 @@ void main() {
     // the camera sees (a plane seen from behind is lit by the lights on its normal's side).
     vec3 n = solidNormal;
     vec3 shaded = vec3(0.0), lit[MAX_LIGHTS];
-    const vec3 above = x + n * sceneEpsilon * 10.0;
+    // x off its surface by some 8 float roundings of its distances (so its own solid never
+    // shadows it) and no more: a shadow ray lifted further would miss what grazes it (random
+    // seed 10003: 1e-4 of the diagonal lit a pixel a sphere's silhouette shadows).
+    const vec3 lift = n * 1e-6 * (length(origin) + tSolid), above = x + lift;
     // The medium's optical depth toward each light is marched, in afm too: a surface point
     // needs it once a light, not once a step, and a map's four texels blend light rays that
     // may pass on either side of a hard edge (the medium box's, seen edge-on from the light),
@@ -851,7 +855,7 @@ void main() {
       lit[i] = lightArrival(i, x, toLight, distance) * max(0.0, dot(n, toLight));
       tau[i] = 0.0;
       if (lit[i] == vec3(0.0)) continue;  // facing away, or outside a spot's cone
-      lit[i] *= lightVisibility(i, x, n, toLight, distance);
+      lit[i] *= lightVisibility(i, x, lift, toLight, distance);
       if (lit[i] == vec3(0.0)) continue;
       tau[i] = marchOpticalDepth(i, above);
     }

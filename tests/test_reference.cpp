@@ -363,6 +363,54 @@ nlohmann::json randomScene(std::mt19937& rng) {
   return scene;
 }
 
+// What users set on purpose and random draws never hit: a sun along an axis (most often
+// straight down), a spot aimed along one, the camera on an axis through the cloud's centre or
+// given by its matrix, a light where the camera is, a light on a solid's surface.
+nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
+  auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  auto chance = [&](double p) { return uniform(0, 1) < p; };
+  auto vec = [](const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
+  auto axis = [&] {
+    if (chance(0.5)) return glm::dvec3(0, -1, 0);
+    glm::dvec3 a(0);
+    a[int(uniform(0, 3))] = chance(0.5) ? 1 : -1;
+    return a;
+  };
+  const glm::dvec3 centre(0.3, -0.2, 0.1);
+  for (auto& light : scene["lights"])
+    if (light["type"] != "point" && chance(0.6)) light["direction"] = vec(axis());
+  if (chance(0.4)) {
+    const glm::dvec3 along = axis();
+    const glm::dvec3 up = along.y != 0 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
+    scene["camera"] = {{"position", vec(centre - uniform(0.2, 3) * along)}, {"look_at", vec(centre)}, {"up", vec(up)},
+                       {"fov_y_deg", scene["camera"]["fov_y_deg"]}};
+  }
+  if (chance(0.3)) {
+    const glm::dvec3 eye(scene["camera"]["position"][0], scene["camera"]["position"][1], scene["camera"]["position"][2]);
+    const glm::dvec3 at(scene["camera"]["look_at"][0], scene["camera"]["look_at"][1], scene["camera"]["look_at"][2]);
+    const glm::dvec3 up(scene["camera"]["up"][0], scene["camera"]["up"][1], scene["camera"]["up"][2]);
+    const glm::dmat4 cameraToWorld = glm::inverse(glm::lookAt(eye, at, up));
+    nlohmann::json matrix = nlohmann::json::array();
+    for (int column = 0; column < 4; ++column)
+      for (int row = 0; row < 4; ++row) matrix.push_back(cameraToWorld[column][row]);
+    scene["camera"] = {{"matrix", matrix}, {"fov_y_deg", scene["camera"]["fov_y_deg"]}};
+  }
+  for (auto& light : scene["lights"]) {
+    if (light["type"] == "directional") continue;
+    // A light at the camera only outside the medium: the inverse square is not integrable along
+    // a ray that starts at the light.
+    if (chance(0.2) && scene["camera"].contains("position") &&
+        glm::length(glm::dvec3(scene["camera"]["position"][0], scene["camera"]["position"][1], scene["camera"]["position"][2]) - centre) > 1.2)
+      light["position"] = scene["camera"]["position"];
+    else if (chance(0.15) && scene.contains("solids")) {
+      const auto& sphere = scene["solids"][1];
+      const glm::dvec3 c(sphere["center"][0], sphere["center"][1], sphere["center"][2]);
+      light["position"] = vec(c + sphere["radius"].get<double>() * axis());
+    }
+  }
+  return scene;
+}
+
 // Whether any pixel of `image` shows more than black or the plain background (light scattered
 // by the medium, a lit solid, the background through the medium).
 bool showsSomething(const Image& image, const Scene& scene) {
@@ -378,20 +426,19 @@ bool showsSomething(const Image& image, const Scene& scene) {
   return false;
 }
 
-// Both methods at `final` on random scenes (fixed seeds), against the reference: within 1%, or
-// twice the reference's own distance from itself at twice its step where that is larger (a
-// hard spot's edge through the medium converges slowly in the reference too). A scene whose
-// reference shows nothing (the camera inside an unlit box) checks nothing: the next draw
-// replaces it.
-class RandomScene : public testing::TestWithParam<int> {};
-
-TEST_P(RandomScene, BothMethodsAtFinalMatchTheReference) {
-  std::mt19937 rng(GetParam());
+// Both methods at `final` on the random scene of `seed` (placed on axes too, or not), against
+// the reference: within 1%, or twice the reference's own distance from itself at twice its
+// step where that is larger (a hard spot's edge through the medium converges slowly in the
+// reference too). A scene whose reference shows nothing (the camera inside an unlit box)
+// checks nothing: the next draw replaces it.
+void expectRandomSceneMatches(int seed, bool onAxes) {
+  std::mt19937 rng(seed);
   Case c{"random", "", "", 0.01};
   Scene scene;
   Image reference;
   for (int draw = 0; draw < 4; ++draw) {
-    const nlohmann::json body = randomScene(rng);
+    nlohmann::json body = randomScene(rng);
+    if (onAxes) body = placedOnAxes(body, rng);
     const std::string text = body.dump();
     c.body = text.substr(1, text.size() - 2);
     c.transparent = std::uniform_real_distribution<double>(0, 1)(rng) < 0.3;
@@ -404,10 +451,21 @@ TEST_P(RandomScene, BothMethodsAtFinalMatchTheReference) {
   ASSERT_TRUE(showsSomething(reference, scene)) << "four draws showed nothing";
   const double referenceSelf = relativeRmse(renderReference(fileOf(c), scene, 2 * c.stepVoxels), reference);
   std::cout << "the reference at twice its step is " << referenceSelf << " from it\n";
-  expectBothMethodsMatch(c, scene, reference, std::max(c.tolerance, 2 * referenceSelf), "random-" + std::to_string(GetParam()));
+  expectBothMethodsMatch(c, scene, reference, std::max(c.tolerance, 2 * referenceSelf), "random-" + std::to_string(seed));
 }
 
+class RandomScene : public testing::TestWithParam<int> {};
+
+TEST_P(RandomScene, BothMethodsAtFinalMatchTheReference) { expectRandomSceneMatches(GetParam(), false); }
+
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomScene, testing::Range(1, 9));
+
+class RandomSceneOnAxes : public testing::TestWithParam<int> {};
+
+TEST_P(RandomSceneOnAxes, BothMethodsAtFinalMatchTheReference) { expectRandomSceneMatches(GetParam(), true); }
+
+// 10003: a sphere's silhouette grazes a shadow ray (docs/VALIDATION.md).
+INSTANTIATE_TEST_SUITE_P(Seeds, RandomSceneOnAxes, testing::Range(10001, 10005));
 
 }  // namespace
 }  // namespace haze::test
