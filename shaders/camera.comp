@@ -99,11 +99,21 @@ vec3 lightArrival(int i, vec3 x, out vec3 toLight, out float distance) {
 #endif
 }
 
-// Exact visibility of a light through the solids along a ray from x + lift (a surface point is
-// lifted off its surface, see main).
-float castShadowRay(vec3 x, vec3 lift, vec3 toLight, float distance) {
+// Exact visibility of light i through the solids at x (a surface point lifted off its
+// surface, see main). A sun's ray leaves x; a point or spot light's leaves the light and stops
+// some 8 float roundings short of x. So a light on a solid's surface (a lamp on the floor
+// plane, or random seed 10096's light on a sphere) lights what it faces: the surface's hit at
+// the light is at 0, where solidHit finds it exactly, not at the far end of a ray from x, where
+// float rounding put it before or past the light at random (nearly tangent rays on a sphere
+// by as much as 1e-5 of the distance).
+float castShadowRay(int i, vec3 x) {
   vec3 n, a;
-  return solidHit(x + lift, toLight, sceneEpsilon, distance, n, a) < distance ? 0.0 : 1.0;
+  LightData L = lights[i];
+  if (int(L.radiance.w) == 0) return solidHit(x, -L.direction.xyz, sceneEpsilon, 1e30, n, a) < 1e30 ? 0.0 : 1.0;
+  vec3 toward = x - L.position.xyz;
+  float distance = length(toward);
+  float reach = distance - 1e-6 * (length(x) + distance);
+  return solidHit(L.position.xyz, toward / distance, pastLight(L.position.xyz), reach, n, a) < reach ? 0.0 : 1.0;
 }
 
 // Optical depth from x toward light i by a light march: dual's at every sample, and both
@@ -230,7 +240,7 @@ bool perspectiveMapCoord(int i, vec3 x, out vec3 uvFace, out float s) {
 // texels around x agree, each solid depth clearly beyond x (lit) or clearly before it
 // (shadowed). Elsewhere (a shadow's edge, a lit surface, the map's border, outside the map) an
 // exact ray is cast, so the map's texels never blur or shift a shadow.
-float lightVisibility(int i, vec3 x, vec3 lift, vec3 toLight, float distance) {
+float lightVisibility(int i, vec3 x, vec3 lift) {
 #ifndef SOLIDS
   return 1.0;
 #else
@@ -246,15 +256,15 @@ float lightVisibility(int i, vec3 x, vec3 lift, vec3 toLight, float distance) {
       if (all(lessThan(depths, vec4(s - margin)))) return 0.0;
     }
   }
-  return castShadowRay(x, lift, toLight, distance);
+  return castShadowRay(i, x + lift);
 #endif
 }
 
 #else
 
-float lightVisibility(int i, vec3 x, vec3 lift, vec3 toLight, float distance) {
+float lightVisibility(int i, vec3 x, vec3 lift) {
 #ifdef SOLIDS
-  return castShadowRay(x, lift, toLight, distance);
+  return castShadowRay(i, x + lift);
 #else
   return 1.0;
 #endif
@@ -264,10 +274,7 @@ float lightVisibility(int i, vec3 x, vec3 lift, vec3 toLight, float distance) {
 #ifdef SOLIDS
 // Light i's visibility through the solids at x in the medium (0 or 1).
 float visibilityAt(int i, vec3 x) {
-  vec3 toLight;
-  float distance;
-  lightArrival(i, x, toLight, distance);
-  return lightVisibility(i, x, vec3(0.0), toLight, distance);
+  return lightVisibility(i, x, vec3(0.0));
 }
 
 // The lit share of the view step [s, s + dt] for light i, from its visibility at the step's
@@ -855,7 +862,7 @@ void main() {
       lit[i] = lightArrival(i, x, toLight, distance) * max(0.0, dot(n, toLight));
       tau[i] = 0.0;
       if (lit[i] == vec3(0.0)) continue;  // facing away, or outside a spot's cone
-      lit[i] *= lightVisibility(i, x, lift, toLight, distance);
+      lit[i] *= lightVisibility(i, x, lift);
       if (lit[i] == vec3(0.0)) continue;
       tau[i] = marchOpticalDepth(i, above);
     }

@@ -94,6 +94,13 @@ vec2 boxInterval(vec3 o, vec3 d) {
   return vec2(tNear, tFar);
 }
 
+// How far past a point or spot light at `position` its rays start (the shadow map's, and
+// shadow rays toward x): some 8 float roundings of its distances, so that a light on a solid's
+// surface does not find that surface at depth 0 in half its texels (random seed 10096).
+float pastLight(vec3 position) {
+  return 2e-6 * (length(position) + boxDiagonal());
+}
+
 // Nearest solid hit along o + t d with t in (tMin, tMax); returns tMax when none.
 float solidHit(vec3 o, vec3 d, float tMin, float tMax, out vec3 normal, out vec3 albedo) {
   float best = tMax;
@@ -124,6 +131,11 @@ float solidHit(vec3 o, vec3 d, float tMin, float tMax, out vec3 normal, out vec3
       vec3 oc = o - s.a.xyz;
       float bq = dot(oc, d);
       float c = dot(oc, oc) - s.b.w * s.b.w;
+      // An origin on the sphere to some 8 float roundings (a light on its surface) is taken as
+      // exactly on it: else rounding puts a root just past 0 on a ray that leaves the sphere
+      // nearly along its surface, and a light on a sphere shadowed the texels beside its
+      // tangent plane (random seed 10096).
+      if (abs(c) < 1e-6 * s.b.w * (s.b.w + length(o) + length(s.a.xyz))) c = 0.0;
       float disc = bq * bq - c;
       if (disc >= 0.0) {
         float root = sqrt(disc);

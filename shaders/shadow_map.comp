@@ -14,7 +14,7 @@ void main() {
   if (texel.x >= int(L.map.y) || texel.y >= int(L.map.y)) return;
   vec3 o, d, normal, albedo;
   texelRay(L, texel, o, d);
-  float tMin = L.params.z == 0.0 ? -1e30 : 0.0;
+  float tMin = L.params.z == 0.0 ? -1e30 : pastLight(o);
   float depth = solidHit(o, d, tMin, 1e30, normal, albedo);
   imageStore(shadowImage, texel, vec4(depth));
 }

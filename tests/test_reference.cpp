@@ -115,6 +115,17 @@ std::vector<Case> cases() {
                      {"type": "sphere", "center": [0.55, -0.45, 0.35], "radius": 0.22, "albedo": [0.8, 0.3, 0.3]},
                      {"type": "box", "min": [-0.75, -0.75, -0.3], "max": [-0.45, -0.2, 0.1], "albedo": [0.3, 0.7, 0.3]}])",
        0.001},  // shadows are exact in both methods: afm's map decides only where it is sure
+      // A lamp standing on the floor plane and a light on a sphere's surface: each lights what
+      // it faces, though the solid it sits on meets every shadow ray at the light itself.
+      {"lights-on-the-floor-and-on-a-sphere", "",
+       R"("camera": {"position": [2.2, 0.2, 2.6], "look_at": [0.6, -0.7, 0.1], "up": [0, 1, 0], "fov_y_deg": 55},
+          "lights": [{"type": "point", "position": [0.3, -1.3, 0.1], "intensity": 3},
+                     {"type": "point", "position": [1.2, -0.85, 0.1], "color": [1, 0.6, 0.3], "intensity": 0.5}],
+          "medium": {"density_scale": 1},
+          "solids": [{"type": "plane", "point": [0, -1.3, 0], "normal": [0, 1, 0]},
+                     {"type": "sphere", "center": [1.35, -0.85, 0.1], "radius": 0.15},
+                     {"type": "sphere", "center": [0.9, -1.2, 0.3], "radius": 0.1}])",
+       0.01},
       {"a-plane-seen-from-behind-through-the-cloud", "",
        R"("camera": {"position": [0.9, -1.7, 1.5], "look_at": [0.2, -0.5, 0.1], "up": [0, 1, 0], "fov_y_deg": 50},
           "lights": [{"type": "directional", "direction": [-0.3, -1, -0.2], "intensity": 2},
