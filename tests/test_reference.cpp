@@ -475,8 +475,9 @@ class RandomSceneOnAxes : public testing::TestWithParam<int> {};
 
 TEST_P(RandomSceneOnAxes, BothMethodsAtFinalMatchTheReference) { expectRandomSceneMatches(GetParam(), true); }
 
-// 10003: a sphere's silhouette grazes a shadow ray (docs/VALIDATION.md).
-INSTANTIATE_TEST_SUITE_P(Seeds, RandomSceneOnAxes, testing::Range(10001, 10005));
+// 10003: a sphere's silhouette grazes a shadow ray; 20024: a spot lights the cloud around the camera
+// from inside it (docs/VALIDATION.md).
+INSTANTIATE_TEST_SUITE_P(Seeds, RandomSceneOnAxes, testing::Values(10001, 10002, 10003, 10004, 20024));
 
 }  // namespace
 }  // namespace haze::test
