@@ -53,9 +53,9 @@ float sliceDepth(int k) {
 // The optical depth at warp knot j: where tau / (1.25 + tau) reaches j / WARP_SEGMENTS of its
 // value at Kend. Shares of g = tau / (1 + tau), as until the twentieth session, left the last
 // segment tau 3.2 to 8 at the cut, too coarse where a dense medium is seen lit from inside it
-// (random seed 20024: a spot inside the cloud at density scale 3.8, afm 1.2% at `final`, now
-// 0.18%); 1.25 moves that knot to tau 3.6 and keeps the dense smoke's preview within 0.02 of a
-// point (docs/RENDERING.md, "Slices").
+// (random seed 20024 on axes: a spot inside the cloud at density scale 3.8, afm 1.0% at
+// `final`, now 0.15%); 1.25 moves that knot to tau 3.6 and keeps the dense smoke's `preview`
+// within 0.02 of a point (docs/RENDERING.md, "The knots' shares").
 float warpKnotTau(int j) {
   const float a = 1.25;
   float tauLast = tauOfLevel(lastLevel), share = float(j) / float(WARP_SEGMENTS) * tauLast / (a + tauLast);
