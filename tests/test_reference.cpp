@@ -381,6 +381,7 @@ nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
   auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
   auto chance = [&](double p) { return uniform(0, 1) < p; };
   auto vec = [](const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
+  auto point = [](const nlohmann::json& v) { return glm::dvec3(v[0], v[1], v[2]); };
   auto axis = [&] {
     if (chance(0.5)) return glm::dvec3(0, -1, 0);
     glm::dvec3 a(0);
@@ -397,10 +398,8 @@ nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
                        {"fov_y_deg", scene["camera"]["fov_y_deg"]}};
   }
   if (chance(0.3)) {
-    const glm::dvec3 eye(scene["camera"]["position"][0], scene["camera"]["position"][1], scene["camera"]["position"][2]);
-    const glm::dvec3 at(scene["camera"]["look_at"][0], scene["camera"]["look_at"][1], scene["camera"]["look_at"][2]);
-    const glm::dvec3 up(scene["camera"]["up"][0], scene["camera"]["up"][1], scene["camera"]["up"][2]);
-    const glm::dmat4 cameraToWorld = glm::inverse(glm::lookAt(eye, at, up));
+    const nlohmann::json& camera = scene["camera"];
+    const glm::dmat4 cameraToWorld = glm::inverse(glm::lookAt(point(camera["position"]), point(camera["look_at"]), point(camera["up"])));
     nlohmann::json matrix = nlohmann::json::array();
     for (int column = 0; column < 4; ++column)
       for (int row = 0; row < 4; ++row) matrix.push_back(cameraToWorld[column][row]);
@@ -410,13 +409,11 @@ nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
     if (light["type"] == "directional") continue;
     // A light at the camera only outside the medium: the inverse square is not integrable along
     // a ray that starts at the light.
-    if (chance(0.2) && scene["camera"].contains("position") &&
-        glm::length(glm::dvec3(scene["camera"]["position"][0], scene["camera"]["position"][1], scene["camera"]["position"][2]) - centre) > 1.2)
+    if (chance(0.2) && scene["camera"].contains("position") && glm::length(point(scene["camera"]["position"]) - centre) > 1.2)
       light["position"] = scene["camera"]["position"];
     else if (chance(0.15) && scene.contains("solids")) {
-      const auto& sphere = scene["solids"][1];
-      const glm::dvec3 c(sphere["center"][0], sphere["center"][1], sphere["center"][2]);
-      light["position"] = vec(c + sphere["radius"].get<double>() * axis());
+      const nlohmann::json& sphere = scene["solids"][1];
+      light["position"] = vec(point(sphere["center"]) + sphere["radius"].get<double>() * axis());
     }
   }
   return scene;
