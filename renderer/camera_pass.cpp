@@ -96,14 +96,15 @@ const MapTextures& boundMaps(MapStack& cache, const std::vector<const LightMap*>
 
 // The widest part, in radians, of a view step's angle seen from a point or spot light that
 // pointLightStep (camera.comp) integrates with one 3-point Gauss rule: a fifth of a radian,
-// half the width of a Henyey-Greenstein peak (about 1 - |g|), half a spot's edge (outer - inner
-// half-angle; a hard edge counts as 0.01), and no less than kMinAngularPart.
+// half the width of a Henyey-Greenstein peak (about 1 - |g|), half a soft spot's edge (outer -
+// inner half-angle), and no less than kMinAngularPart. A hard edge sets none: the step is cut
+// where it crosses the edge, and the cone is constant on either side.
 constexpr double kMinAngularPart = 0.02;
 double angularPart(const Scene& scene) {
   double part = std::min(0.2, 0.5 * (1 - std::abs(scene.anisotropy)));
   for (const Light& light : scene.lights)
-    if (light.type == LightType::Spot)
-      part = std::min(part, 0.5 * std::max(glm::radians(light.outerDeg - light.innerDeg), 0.01));
+    if (light.type == LightType::Spot && light.outerDeg > light.innerDeg)
+      part = std::min(part, 0.5 * glm::radians(light.outerDeg - light.innerDeg));
   return std::max(part, kMinAngularPart);
 }
 

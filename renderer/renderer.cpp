@@ -90,8 +90,9 @@ unsigned Renderer::lightProgram(const GpuVolume& volume, MapKind kind, int coeff
 
 // The camera pass leaves out, at compile time, what the scene does not need: llvmpipe runs
 // both sides of every branch under a mask, so code a scene never takes (emission, the point
-// lights' integration or, in an isotropic medium without spot lights, its quadrature, the
-// solids' shadow lookups) would cost it on every step anyway. The
+// lights' integration or, in an isotropic medium without spot lights, its quadrature, a hard
+// spot's cut of a step to its cone, the solids' shadow lookups) would cost it on every step
+// anyway. The
 // light count is fixed too, so the loops over lights unroll.
 unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene, bool refine) const {
   std::string defines = layoutDefines(volume) + (scene.method == Method::Afm
@@ -105,6 +106,8 @@ unsigned Renderer::cameraProgram(const GpuVolume& volume, const Scene& scene, bo
     defines += "#define LOCAL_LIGHTS 1\n";
   if (scene.anisotropy == 0 && std::none_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.type == LightType::Spot; }))
     defines += "#define ISOTROPIC_POINTS 1\n";  // a point light's step needs no quadrature
+  if (std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.type == LightType::Spot && l.innerDeg >= l.outerDeg; }))
+    defines += "#define HARD_SPOTS 1\n";  // a step is cut to the angles inside a hard cone
   if (!scene.solids.empty()) defines += "#define SOLIDS 1\n";
   if (refine) defines += "#define REFINE 1\n";
   if (tuning.mapLookup != MapLookup::Map) defines += "#define MAP_STAND_IN " + std::to_string(int(tuning.mapLookup)) + "\n";

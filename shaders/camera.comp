@@ -304,21 +304,57 @@ float litShare(int i, vec3 entry, vec3 dir, float s, float dt, float atStart, fl
 // The mean over the view step [s0, s1] (ray entry + s dir) of E(x) p(cos theta) for point or
 // spot light i, without any clamp of r. Seen from the light, a point at angle phi along the
 // ray has r = d / cos(phi) and dt = d dphi / cos^2(phi), so the inverse square integrates
-// exactly: int dt / r^2 = (phi1 - phi0) / d. The phase function and the cone, which also
+// exactly: int dt / r^2 = (phi1 - phi0) / d. The phase function and a soft cone, which also
 // vary fast near the light, are integrated in phi by 3-point Gauss-Legendre on parts of at
 // most angularPart radians (at most MAX_ANGULAR_PARTS): a step far from the light spans a
-// tiny angle and takes one part, the few near it as many as their angle needs. A ray through
-// the light point itself (d = 0) takes d = sceneEpsilon, so it stays finite.
+// tiny angle and takes one part, the few near it as many as their angle needs. A hard cone's
+// jump would take up to a part's share with it whatever the view steps, so a hard spot's
+// step is first cut to the angles inside its cone (hardConeArc, once a ray). A ray through the light
+// point itself (d = 0) takes d = sceneEpsilon, so it stays finite.
 #ifdef LOCAL_LIGHTS
 const int MAX_ANGULAR_PARTS = 64;
-uniform float angularPart;  // radians: finer for a peaked phase function or a sharp cone edge
+uniform float angularPart;  // radians: finer for a peaked phase function or a soft cone edge
+
+// Where the ray entry + t dir passes light point `position`: at t = tClosest, at distance d
+// (returned, at least sceneEpsilon), toward unit nPerp.
+float closestApproach(vec3 position, vec3 entry, vec3 dir, out float tClosest, out vec3 nPerp) {
+  vec3 rel = position - entry;
+  tClosest = dot(rel, dir);
+  vec3 toLightPerp = rel - tClosest * dir;
+  float d = max(length(toLightPerp), sceneEpsilon);
+  nPerp = toLightPerp / d;
+  return d;
+}
+
+#ifdef HARD_SPOTS
+// Per view ray and light, set by startRay: the angles phi (pointLightStep) inside a hard spot's
+// cone, all of them (-pi, pi) for other lights.
+vec2 hardSpotArc[MAX_LIGHTS];
+
+// The angles phi at which the ray (its closest approach toward nPerp) lies inside hard spot
+// L's cone. Along the ray the angle to the axis has cos theta = axis . travel(phi) = A sin(phi)
+// + B cos(phi) = R cos(phi - mid), at least cos outer within acos(cos outer / R) of mid: one
+// arc of the ray's (-pi / 2, pi / 2), mid in (-pi, pi] as atan gives it.
+vec2 hardConeArc(LightData L, vec3 dir, vec3 nPerp) {
+  float A = dot(L.direction.xyz, dir), B = -dot(L.direction.xyz, nPerp), R = length(vec2(A, B)), c = L.params.x;
+  if (R <= c) return vec2(PI, -PI);  // never inside
+  vec2 arc = atan(A, B) + vec2(-1.0, 1.0) * acos(c / R);
+  // Mesa's acos and asin are polynomial fits, and the arc's ends move a narrow beam's light by
+  // their error (asin's took 0.16% off a 5-degree spot's pixels, acos's 0.03%); a Newton step on
+  // the sines that travel(phi) uses takes them to where the Gauss nodes see the edge (0.013%).
+  for (int k = 0; k < 2; ++k) {
+    float slope = A * cos(arc[k]) - B * sin(arc[k]);
+    if (abs(slope) > 1e-3 * R) arc[k] -= (A * sin(arc[k]) + B * cos(arc[k]) - c) / slope;
+  }
+  return arc;
+}
+#endif
 
 vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
   LightData L = lights[i];
-  vec3 rel = L.position.xyz - entry;
-  float tClosest = dot(rel, dir);
-  vec3 toLightPerp = rel - tClosest * dir;  // from the ray's closest point to the light
-  float d = max(length(toLightPerp), sceneEpsilon);
+  float tClosest;
+  vec3 nPerp;  // from the ray's closest point toward the light
+  float d = closestApproach(L.position.xyz, entry, dir, tClosest, nPerp);
   float a = (s0 - tClosest) / d, b = (s1 - tClosest) / d;
   // atan(b) - atan(a) without cancellation when both are large and alike.
   float dPhi = a * b > -1.0 ? atan((b - a) / (1.0 + a * b)) : atan(b) - atan(a);
@@ -326,10 +362,15 @@ vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
   // Point lights only, in an isotropic medium: p = 1 / 4 pi, and nothing is left to integrate.
   return L.radiance.rgb * (dPhi / d) / (4.0 * PI * (s1 - s0));
 #else
+  float phi0 = atan(a);
+#ifdef HARD_SPOTS
+  float phiEnd = min(phi0 + dPhi, hardSpotArc[i].y);  // the step cut to the cone
+  phi0 = max(phi0, hardSpotArc[i].x);
+  dPhi = max(phiEnd - phi0, 0.0);
+#endif
   int parts = clamp(int(ceil(dPhi / angularPart)), 1, MAX_ANGULAR_PARTS);
-  float part = dPhi / float(parts), phi0 = atan(a);
+  float part = dPhi / float(parts);
   const float NODE = 0.7745966692, W_OUTER = 5.0 / 18.0, W_CENTRE = 8.0 / 18.0;
-  vec3 nPerp = toLightPerp / d;
   float angular = 0.0;
   for (int k = 0; k < parts; ++k)
     for (int q = -1; q <= 1; ++q) {
@@ -357,6 +398,12 @@ void startRay(vec3 entry, vec3 dir) {
     vec3 p = (L.lightFromLocal * vec4(entry, 1.0)).xyz, perS = mat3(L.lightFromLocal) * dir;
     sunMapAt0[i] = vec3((p.xy - L.ortho.xy) / L.ortho.zw, p.z - L.map.x);
     sunMapPerS[i] = vec3(perS.xy / L.ortho.zw, perS.z);
+#endif
+#ifdef HARD_SPOTS
+    float tClosest;
+    vec3 nPerp;
+    closestApproach(L.position.xyz, entry, dir, tClosest, nPerp);
+    hardSpotArc[i] = int(L.radiance.w) == 2 && !(L.direction.w > L.params.x) ? hardConeArc(L, dir, nPerp) : vec2(-PI, PI);
 #endif
   }
 }

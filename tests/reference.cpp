@@ -143,6 +143,12 @@ struct Arrival {
   glm::dvec3 E{0};
 };
 
+// A spot's cone at x: smoothstep(cos outer, cos inner, cos theta), a step where they are equal.
+double cone(const Light& light, const glm::dvec3& x) {
+  return smoothstep(std::cos(glm::radians(light.outerDeg)), std::cos(glm::radians(light.innerDeg)),
+                    glm::dot(light.direction, glm::normalize(x - light.position)));
+}
+
 Arrival arrive(const Light& light, const glm::dvec3& x) {
   Arrival a;
   if (light.type == LightType::Directional) {
@@ -154,9 +160,7 @@ Arrival arrive(const Light& light, const glm::dvec3& x) {
   a.distance = glm::length(v);
   a.toLight = v / a.distance;
   a.E = light.color * light.intensity / (a.distance * a.distance);
-  if (light.type == LightType::Spot)
-    a.E *= smoothstep(std::cos(glm::radians(light.outerDeg)), std::cos(glm::radians(light.innerDeg)),
-                      glm::dot(light.direction, -a.toLight));
+  if (light.type == LightType::Spot) a.E *= cone(light, x);
   return a;
 }
 
@@ -256,14 +260,25 @@ class Reference {
   };
 
   // Adds the view segment [a, b], its medium constant at its midpoint. Near a point or spot
-  // light the segment is halved until it is short against its distance to the light, so the
-  // inverse square is integrated to well under 1%.
+  // light the segment is halved until it is short against its distance r to the light: 0.05 r,
+  // so the inverse square is integrated to well under 1%. Where a spot's cone is not constant
+  // over it (its ends and midpoint differ), until its angle seen from the light is a
+  // sixteenth of the cone's soft edge (outer - inner), and no more than 10^-4 at a hard one:
+  // the midpoint rule takes a jump only to first order, and an edge narrower than the segment
+  // not at all.
   void segment(const Samplers& samplers, March& march, double a, double b, int depth) const {
     if (depth < 40)
       for (const Light& light : scene_.lights) {
         if (light.type == LightType::Directional) continue;
-        const double along = std::clamp(glm::dot(light.position - march.o, march.d), a, b);
-        if (b - a > 0.05 * glm::length(march.o + along * march.d - light.position)) {
+        const auto at = [&](double t) { return march.o + t * march.d; };
+        const double r = glm::length(at(std::clamp(glm::dot(light.position - march.o, march.d), a, b)) - light.position);
+        double angle = 0.05;
+        if (light.type == LightType::Spot) {
+          const double atA = cone(light, at(a));
+          if (atA != cone(light, at(b)) || atA != cone(light, at((a + b) / 2)))
+            angle = std::clamp(glm::radians(light.outerDeg - light.innerDeg) / 16, 1e-4, 0.05);
+        }
+        if (b - a > angle * r) {
           segment(samplers, march, a, (a + b) / 2, depth + 1);
           segment(samplers, march, (a + b) / 2, b, depth + 1);
           return;

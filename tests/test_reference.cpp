@@ -183,6 +183,22 @@ std::vector<Case> cases() {
                                      "outer_deg": 4, "intensity": 60}],
           "medium": {"density_scale": 3, "anisotropy": 0.2})",
        0.01},
+      // A beam 10 degrees across from inside the cloud, seen side-on from its apex outward: each
+      // view step's light is integrated in the angle seen from the light, and a 3-point Gauss
+      // rule across the cone's jump took as much as a fifth of a part with it whatever the view
+      // steps (1.8% at `final`, 0.79% at 1536 steps). The step is now cut at the edges.
+      {"hard-narrow-beam-seen-side-on", "",
+       R"("camera": {"position": [0.3, -0.2, 1.6], "look_at": [0.3, -0.2, 0.1], "up": [0, 1, 0], "fov_y_deg": 40},
+          "lights": [{"type": "spot", "position": [0.1, -0.2, 0.1], "direction": [1, 0.1, 0], "inner_deg": 5, "outer_deg": 5, "intensity": 2}],
+          "medium": {"density_scale": 2, "albedo": [0.9, 0.8, 0.7], "anisotropy": 0.2})",
+       0.01},
+      // The same beam with a soft edge 1 degree wide, narrower than the reference's steps at
+      // 0.05 r: the reference now halves them across it.
+      {"soft-narrow-beam-seen-side-on", "",
+       R"("camera": {"position": [0.3, -0.2, 1.6], "look_at": [0.3, -0.2, 0.1], "up": [0, 1, 0], "fov_y_deg": 40},
+          "lights": [{"type": "spot", "position": [0.1, -0.2, 0.1], "direction": [1, 0.1, 0], "inner_deg": 4, "outer_deg": 5, "intensity": 2}],
+          "medium": {"density_scale": 2, "albedo": [0.9, 0.8, 0.7], "anisotropy": 0.2})",
+       0.01},
       {"plane-through-the-cloud-two-suns", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.2, -1, -0.6], "intensity": 2},
                                     {"type": "directional", "direction": [0.8, -0.3, -0.5], "color": [1, 0.5, 0.3], "intensity": 1}],
