@@ -308,9 +308,11 @@ class Reference {
 
   // Tl V: the share of the light that crosses the medium and no solid on its way to x. The
   // shadow ray stops short of the light by as much as it starts off x, so a light on a solid's
-  // surface lights what it faces, whichever way rounding puts that surface's hit.
+  // surface lights what it faces, whichever way rounding puts that surface's hit: by 10^-7 of
+  // a march step and 10^-12 of x's distance from the origin, well above double rounding and
+  // below a scene's details at any scale and offset.
   double reaching(const Samplers& samplers, const glm::dvec3& x, const Arrival& arrival) const {
-    const double epsilon = 1e-9 * (1 + glm::length(x));
+    const double epsilon = 1e-7 * step_ + 1e-12 * glm::length(x);
     if (nearestSolid(scene_.solids, x, arrival.toLight, epsilon, arrival.distance - epsilon)) return 0;
     auto [s0, s1] = density_.interval(x, arrival.toLight);
     s0 = std::max(s0, 0.0);

@@ -435,6 +435,58 @@ nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
   return scene;
 }
 
+// The world of a random scene moved, x -> scale x + offset, as a user's scene sits far from
+// the origin or in other units: the cloud's grids take the move in their transforms, and the
+// scene's medium, lights and emission are rescaled so that the image stays the same (sigma
+// and emission per unit length / scale, a point light's intensity * scale^2).
+struct Moved {
+  double scale;
+  glm::dvec3 offset;
+};
+
+// The procedural cloud moved, written once per scale.
+const std::filesystem::path& movedCloudFile(const Moved& moved) {
+  static std::map<double, std::filesystem::path> files;
+  auto found = files.find(moved.scale);
+  if (found == files.end()) {
+    std::vector<GridSpec> grids = cloudGrids();
+    const glm::dmat4 move = glm::translate(glm::dmat4(1.0), moved.offset) * glm::scale(glm::dmat4(1.0), glm::dvec3(moved.scale));
+    for (GridSpec& grid : grids) grid.worldFromIndex = move * grid.worldFromIndex;
+    found = files.emplace(moved.scale, writeVdb("reference-cloud-moved-" + std::to_string(files.size()) + ".vdb", grids)).first;
+  }
+  return found->second;
+}
+
+nlohmann::json movedScene(nlohmann::json scene, const Moved& moved) {
+  const auto at = [&](const nlohmann::json& v) {
+    const glm::dvec3 p = moved.scale * glm::dvec3(v[0], v[1], v[2]) + moved.offset;
+    return nlohmann::json::array({p.x, p.y, p.z});
+  };
+  const auto scaled = [](nlohmann::json& value, double factor) { value = value.get<double>() * factor; };
+  nlohmann::json& camera = scene["camera"];
+  if (camera.contains("matrix")) {
+    const nlohmann::json origin = at(nlohmann::json::array({camera["matrix"][12], camera["matrix"][13], camera["matrix"][14]}));
+    for (int k = 0; k < 3; ++k) camera["matrix"][12 + k] = origin[k];
+  } else {
+    camera["position"] = at(camera["position"]);
+    camera["look_at"] = at(camera["look_at"]);
+  }
+  for (nlohmann::json& light : scene["lights"])
+    if (light.contains("position")) {
+      light["position"] = at(light["position"]);
+      scaled(light["intensity"], moved.scale * moved.scale);
+    }
+  scaled(scene["medium"]["density_scale"], 1 / moved.scale);
+  if (scene.contains("emission")) scaled(scene["emission"]["intensity"], 1 / moved.scale);
+  if (scene.contains("solids"))
+    for (nlohmann::json& solid : scene["solids"]) {
+      for (const char* key : {"point", "center", "min", "max"})
+        if (solid.contains(key)) solid[key] = at(solid[key]);
+      if (solid.contains("radius")) scaled(solid["radius"], moved.scale);
+    }
+  return scene;
+}
+
 // Whether any pixel of `image` shows more than black or the plain background (light scattered
 // by the medium, a lit solid, the background through the medium).
 bool showsSomething(const Image& image, const Scene& scene) {
@@ -455,18 +507,19 @@ bool showsSomething(const Image& image, const Scene& scene) {
 // step where that is larger (a hard spot's edge through the medium converges slowly in the
 // reference too). A scene whose reference shows nothing (the camera inside an unlit box)
 // checks nothing: the next draw replaces it.
-void expectRandomSceneMatches(int seed, bool onAxes) {
+void expectRandomSceneMatches(int seed, bool onAxes, const Moved* moved = nullptr) {
   std::mt19937 rng(seed);
-  Case c{"random", "", "", 0.01};
+  Case c{"random", moved ? movedCloudFile(*moved).c_str() : "", "", 0.01};
   Scene scene;
   Image reference;
   for (int draw = 0; draw < 4; ++draw) {
     nlohmann::json body = randomScene(rng);
     if (onAxes) body = placedOnAxes(body, rng);
+    if (moved) body = movedScene(body, *moved);
     const std::string text = body.dump();
     c.body = text.substr(1, text.size() - 2);
     c.transparent = std::uniform_real_distribution<double>(0, 1)(rng) < 0.3;
-    c.stepVoxels = body["medium"]["density_scale"].get<double>() > 10 ? 0.1 : 0.25;
+    c.stepVoxels = body["medium"]["density_scale"].get<double>() * (moved ? moved->scale : 1) > 10 ? 0.1 : 0.25;
     std::cout << "scene: " << text << "\n";
     scene = sceneOf(c, R"("final")");
     reference = renderReference(fileOf(c), scene, c.stepVoxels);
@@ -491,6 +544,24 @@ TEST_P(RandomSceneOnAxes, BothMethodsAtFinalMatchTheReference) { expectRandomSce
 // 10003: a sphere's silhouette grazes a shadow ray; 20024: a spot lights the cloud around the camera
 // from inside it (docs/VALIDATION.md).
 INSTANTIATE_TEST_SUITE_P(Seeds, RandomSceneOnAxes, testing::Values(10001, 10002, 10003, 10004, 20024));
+
+// The random scenes placed on axes, the whole world moved off the origin and scaled: 40 times
+// larger, 3000 units off (a scene in centimetres far from its origin), and 500 times smaller,
+// 50 units off (a cloud 2 mm across in a scene in metres: its voxels 0.1 mm, 500,000 of them
+// from the origin, where a float's rounding is 4% of one).
+class RandomSceneMoved : public testing::TestWithParam<int> {};
+
+TEST_P(RandomSceneMoved, FortyTimesLargerAndFarOff) {
+  const Moved moved{40, {3000, -1200, 2500}};
+  expectRandomSceneMatches(GetParam(), true, &moved);
+}
+
+TEST_P(RandomSceneMoved, FiveHundredTimesSmallerAndFarOff) {
+  const Moved moved{0.002, {-50, 20, 10}};
+  expectRandomSceneMatches(GetParam(), true, &moved);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, RandomSceneMoved, testing::Values(30001, 30002, 30003));
 
 }  // namespace
 }  // namespace haze::test
