@@ -98,7 +98,7 @@ const MapTextures& boundMaps(MapStack& cache, const std::vector<const LightMap*>
 // pointLightStep (camera.comp) integrates with one 3-point Gauss rule: a fifth of a radian,
 // half the width of a Henyey-Greenstein peak (about 1 - |g|), half a soft spot's edge (outer -
 // inner half-angle), and no less than kMinAngularPart. A hard edge sets none: the step is cut
-// where it crosses the edge, and the cone is constant on either side.
+// to the angles inside the cone (hardConeArc), where the cone is 1.
 constexpr double kMinAngularPart = 0.02;
 double angularPart(const Scene& scene) {
   double part = std::min(0.2, 0.5 * (1 - std::abs(scene.anisotropy)));

@@ -308,9 +308,9 @@ float litShare(int i, vec3 entry, vec3 dir, float s, float dt, float atStart, fl
 // vary fast near the light, are integrated in phi by 3-point Gauss-Legendre on parts of at
 // most angularPart radians (at most MAX_ANGULAR_PARTS): a step far from the light spans a
 // tiny angle and takes one part, the few near it as many as their angle needs. A hard cone's
-// jump would take up to a part's share with it whatever the view steps, so a hard spot's
-// step is first cut to the angles inside its cone (hardConeArc, once a ray). A ray through the light
-// point itself (d = 0) takes d = sceneEpsilon, so it stays finite.
+// jump would take up to a part's share with it whatever the view steps, so a hard spot's step
+// is first cut to the angles inside its cone (hardConeArc, once a ray). A ray through the
+// light point itself (d = 0) takes d = sceneEpsilon, so it stays finite.
 #ifdef LOCAL_LIGHTS
 const int MAX_ANGULAR_PARTS = 64;
 uniform float angularPart;  // radians: finer for a peaked phase function or a soft cone edge

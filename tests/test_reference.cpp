@@ -185,8 +185,8 @@ std::vector<Case> cases() {
        0.01},
       // A beam 10 degrees across from inside the cloud, seen side-on from its apex outward: each
       // view step's light is integrated in the angle seen from the light, and a 3-point Gauss
-      // rule across the cone's jump took as much as a fifth of a part with it whatever the view
-      // steps (1.8% at `final`, 0.79% at 1536 steps). The step is now cut at the edges.
+      // rule across the cone's jump kept up to a part's share of error whatever the view steps
+      // (1.8% at `final`, 0.79% at 1536 steps). The step is now cut to the cone.
       {"hard-narrow-beam-seen-side-on", "",
        R"("camera": {"position": [0.3, -0.2, 1.6], "look_at": [0.3, -0.2, 0.1], "up": [0, 1, 0], "fov_y_deg": 40},
           "lights": [{"type": "spot", "position": [0.1, -0.2, 0.1], "direction": [1, 0.1, 0], "inner_deg": 5, "outer_deg": 5, "intensity": 2}],
