@@ -338,6 +338,10 @@ INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
                            return name;
                          });
 
+// A scene JSON point from a vector, and back.
+nlohmann::json jsonOf(const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
+glm::dvec3 pointOf(const nlohmann::json& v) { return glm::dvec3(v[0], v[1], v[2]); }
+
 // A random scene of every part of the model at once, around the procedural cloud: one to three
 // lights of any kind, inside or around it, any phase function, albedo and density scale, the
 // camera anywhere (inside too), solids that may overlap, hide lights or be seen from behind,
@@ -345,15 +349,14 @@ INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
 nlohmann::json randomScene(std::mt19937& rng) {
   auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
   auto chance = [&](double p) { return uniform(0, 1) < p; };
-  auto vec = [](const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
   auto offset = [&](double r) { return glm::dvec3(uniform(-r, r), uniform(-r, r), uniform(-r, r)); };
-  auto colour = [&] { return vec(glm::dvec3(uniform(0.2, 1), uniform(0.2, 1), uniform(0.2, 1))); };
+  auto colour = [&] { return jsonOf(glm::dvec3(uniform(0.2, 1), uniform(0.2, 1), uniform(0.2, 1))); };
   const glm::dvec3 centre(0.3, -0.2, 0.1);
   auto near = [&](double r) { return centre + r * glm::normalize(offset(1)); };
 
   nlohmann::json scene;
-  scene["camera"] = {{"position", vec(near(chance(0.15) ? uniform(0, 0.4) : uniform(1.2, 4)))},
-                     {"look_at", vec(centre + offset(0.3))},
+  scene["camera"] = {{"position", jsonOf(near(chance(0.15) ? uniform(0, 0.4) : uniform(1.2, 4)))},
+                     {"look_at", jsonOf(centre + offset(0.3))},
                      {"up", {0, 1, 0}},
                      {"fov_y_deg", uniform(15, 90)}};
   scene["lights"] = nlohmann::json::array();
@@ -361,28 +364,28 @@ nlohmann::json randomScene(std::mt19937& rng) {
     const double kind = uniform(0, 1);
     const glm::dvec3 position = near(chance(0.4) ? uniform(0, 0.5) : uniform(0.8, 2.5));
     if (kind < 0.35) {
-      scene["lights"].push_back({{"type", "directional"}, {"direction", vec(offset(1))}, {"color", colour()}, {"intensity", uniform(0.5, 5)}});
+      scene["lights"].push_back({{"type", "directional"}, {"direction", jsonOf(offset(1))}, {"color", colour()}, {"intensity", uniform(0.5, 5)}});
     } else if (kind < 0.7) {
-      scene["lights"].push_back({{"type", "point"}, {"position", vec(position)}, {"color", colour()}, {"intensity", uniform(0.1, 3)}});
+      scene["lights"].push_back({{"type", "point"}, {"position", jsonOf(position)}, {"color", colour()}, {"intensity", uniform(0.1, 3)}});
     } else {
       const double outer = uniform(5, 80), inner = chance(0.2) ? outer : uniform(0, outer);
-      scene["lights"].push_back({{"type", "spot"}, {"position", vec(position)},
-                                 {"direction", vec(centre - position + offset(0.5))},
+      scene["lights"].push_back({{"type", "spot"}, {"position", jsonOf(position)},
+                                 {"direction", jsonOf(centre - position + offset(0.5))},
                                  {"inner_deg", inner}, {"outer_deg", outer}, {"color", colour()}, {"intensity", uniform(0.5, 5)}});
     }
   }
   scene["medium"] = {{"density_scale", std::exp(uniform(std::log(0.2), std::log(30)))},
-                     {"albedo", vec(glm::dvec3(uniform(0, 1), uniform(0, 1), uniform(0, 1)))},
+                     {"albedo", jsonOf(glm::dvec3(uniform(0, 1), uniform(0, 1), uniform(0, 1)))},
                      {"anisotropy", uniform(-0.9, 0.9)}};
-  scene["background"] = vec(glm::dvec3(uniform(0, 0.3), uniform(0, 0.3), uniform(0, 0.3)));
+  scene["background"] = jsonOf(glm::dvec3(uniform(0, 0.3), uniform(0, 0.3), uniform(0, 0.3)));
   if (chance(0.5)) {
     const glm::dvec3 low = centre - glm::dvec3(uniform(0, 0.6), uniform(0, 0.6), uniform(0, 0.6));
     const glm::dvec3 high = centre + glm::dvec3(uniform(0, 0.6), uniform(0, 0.6), uniform(0, 0.6));
     scene["solids"] = {
         {{"type", "plane"}, {"point", {0, uniform(-0.9, -0.3), 0}}, {"normal", {uniform(-0.3, 0.3), 1, uniform(-0.3, 0.3)}}, {"albedo", {0.5, 0.5, 0.5}}},
-        {{"type", "sphere"}, {"center", vec(centre + offset(0.5))},
+        {{"type", "sphere"}, {"center", jsonOf(centre + offset(0.5))},
          {"radius", uniform(0.05, 0.3)}, {"albedo", {0.7, 0.6, 0.5}}},
-        {{"type", "box"}, {"min", vec(low)}, {"max", vec(high)}, {"albedo", {0.3, 0.6, 0.3}}}};
+        {{"type", "box"}, {"min", jsonOf(low)}, {"max", jsonOf(high)}, {"albedo", {0.3, 0.6, 0.3}}}};
   }
   if (chance(0.25))
     scene["emission"] = chance(0.5) ? nlohmann::json{{"grid", "heat"}, {"color", {1, 0.45, 0.12}}, {"intensity", 3}}
@@ -396,8 +399,6 @@ nlohmann::json randomScene(std::mt19937& rng) {
 nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
   auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
   auto chance = [&](double p) { return uniform(0, 1) < p; };
-  auto vec = [](const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); };
-  auto point = [](const nlohmann::json& v) { return glm::dvec3(v[0], v[1], v[2]); };
   auto axis = [&] {
     if (chance(0.5)) return glm::dvec3(0, -1, 0);
     glm::dvec3 a(0);
@@ -406,16 +407,16 @@ nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
   };
   const glm::dvec3 centre(0.3, -0.2, 0.1);
   for (auto& light : scene["lights"])
-    if (light["type"] != "point" && chance(0.6)) light["direction"] = vec(axis());
+    if (light["type"] != "point" && chance(0.6)) light["direction"] = jsonOf(axis());
   if (chance(0.4)) {
     const glm::dvec3 along = axis();
     const glm::dvec3 up = along.y != 0 ? glm::dvec3(0, 0, 1) : glm::dvec3(0, 1, 0);
-    scene["camera"] = {{"position", vec(centre - uniform(0.2, 3) * along)}, {"look_at", vec(centre)}, {"up", vec(up)},
+    scene["camera"] = {{"position", jsonOf(centre - uniform(0.2, 3) * along)}, {"look_at", jsonOf(centre)}, {"up", jsonOf(up)},
                        {"fov_y_deg", scene["camera"]["fov_y_deg"]}};
   }
   if (chance(0.3)) {
     const nlohmann::json& camera = scene["camera"];
-    const glm::dmat4 cameraToWorld = glm::inverse(glm::lookAt(point(camera["position"]), point(camera["look_at"]), point(camera["up"])));
+    const glm::dmat4 cameraToWorld = glm::inverse(glm::lookAt(pointOf(camera["position"]), pointOf(camera["look_at"]), pointOf(camera["up"])));
     nlohmann::json matrix = nlohmann::json::array();
     for (int column = 0; column < 4; ++column)
       for (int row = 0; row < 4; ++row) matrix.push_back(cameraToWorld[column][row]);
@@ -425,11 +426,11 @@ nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
     if (light["type"] == "directional") continue;
     // A light at the camera only outside the medium: the inverse square is not integrable along
     // a ray that starts at the light.
-    if (chance(0.2) && scene["camera"].contains("position") && glm::length(point(scene["camera"]["position"]) - centre) > 1.2)
+    if (chance(0.2) && scene["camera"].contains("position") && glm::length(pointOf(scene["camera"]["position"]) - centre) > 1.2)
       light["position"] = scene["camera"]["position"];
     else if (chance(0.15) && scene.contains("solids")) {
       const nlohmann::json& sphere = scene["solids"][1];
-      light["position"] = vec(point(sphere["center"]) + sphere["radius"].get<double>() * axis());
+      light["position"] = jsonOf(pointOf(sphere["center"]) + sphere["radius"].get<double>() * axis());
     }
   }
   return scene;
@@ -458,15 +459,13 @@ const std::filesystem::path& movedCloudFile(const Moved& moved) {
 }
 
 nlohmann::json movedScene(nlohmann::json scene, const Moved& moved) {
-  const auto at = [&](const nlohmann::json& v) {
-    const glm::dvec3 p = moved.scale * glm::dvec3(v[0], v[1], v[2]) + moved.offset;
-    return nlohmann::json::array({p.x, p.y, p.z});
-  };
+  const auto at = [&](const nlohmann::json& v) { return jsonOf(moved.scale * pointOf(v) + moved.offset); };
   const auto scaled = [](nlohmann::json& value, double factor) { value = value.get<double>() * factor; };
   nlohmann::json& camera = scene["camera"];
   if (camera.contains("matrix")) {
-    const nlohmann::json origin = at(nlohmann::json::array({camera["matrix"][12], camera["matrix"][13], camera["matrix"][14]}));
-    for (int k = 0; k < 3; ++k) camera["matrix"][12 + k] = origin[k];
+    nlohmann::json& m = camera["matrix"];
+    const nlohmann::json origin = at(nlohmann::json::array({m[12], m[13], m[14]}));
+    for (int k = 0; k < 3; ++k) m[12 + k] = origin[k];
   } else {
     camera["position"] = at(camera["position"]);
     camera["look_at"] = at(camera["look_at"]);
