@@ -400,10 +400,13 @@ void startRay(vec3 entry, vec3 dir) {
     sunMapPerS[i] = vec3(perS.xy / L.ortho.zw, perS.z);
 #endif
 #ifdef HARD_SPOTS
-    float tClosest;
-    vec3 nPerp;
-    closestApproach(L.position.xyz, entry, dir, tClosest, nPerp);
-    hardSpotArc[i] = int(L.radiance.w) == 2 && !(L.direction.w > L.params.x) ? hardConeArc(L, dir, nPerp) : vec2(-PI, PI);
+    hardSpotArc[i] = vec2(-PI, PI);
+    if (int(L.radiance.w) == 2 && !(L.direction.w > L.params.x)) {
+      float tClosest;
+      vec3 nPerp;
+      closestApproach(L.position.xyz, entry, dir, tClosest, nPerp);
+      hardSpotArc[i] = hardConeArc(L, dir, nPerp);
+    }
 #endif
   }
 }
