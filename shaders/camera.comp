@@ -350,11 +350,15 @@ vec2 hardConeArc(LightData L, vec3 dir, vec3 nPerp) {
 }
 #endif
 
-vec3 pointLightStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
+// Per view ray and light, set by startRay: where the ray passes a point or spot light (its
+// closest approach: nPerp toward the light, at distance d, at t = tClosest), as (nPerp, d) and tClosest.
+vec4 rayPassesAt[MAX_LIGHTS];
+float rayPassesT[MAX_LIGHTS];
+
+vec3 pointLightStep(int i, vec3 dir, float s0, float s1) {
   LightData L = lights[i];
-  float tClosest;
-  vec3 nPerp;  // from the ray's closest point toward the light
-  float d = closestApproach(L.position.xyz, entry, dir, tClosest, nPerp);
+  vec3 nPerp = rayPassesAt[i].xyz;  // from the ray's closest point toward the light
+  float d = rayPassesAt[i].w, tClosest = rayPassesT[i];
   float a = (s0 - tClosest) / d, b = (s1 - tClosest) / d;
   // atan(b) - atan(a) without cancellation when both are large and alike.
   float dPhi = a * b > -1.0 ? atan((b - a) / (1.0 + a * b)) : atan(b) - atan(a);
@@ -399,14 +403,16 @@ void startRay(vec3 entry, vec3 dir) {
     sunMapAt0[i] = vec3((p.xy - L.ortho.xy) / L.ortho.zw, p.z - L.map.x);
     sunMapPerS[i] = vec3(perS.xy / L.ortho.zw, perS.z);
 #endif
+#ifdef LOCAL_LIGHTS
+    if (int(L.radiance.w) != 0) {
+      vec3 nPerp;
+      float d = closestApproach(L.position.xyz, entry, dir, rayPassesT[i], nPerp);
+      rayPassesAt[i] = vec4(nPerp, d);
+    }
+#endif
 #ifdef HARD_SPOTS
     hardSpotArc[i] = vec2(-PI, PI);
-    if (int(L.radiance.w) == 2 && !(L.direction.w > L.params.x)) {
-      float tClosest;
-      vec3 nPerp;
-      closestApproach(L.position.xyz, entry, dir, tClosest, nPerp);
-      hardSpotArc[i] = hardConeArc(L, dir, nPerp);
-    }
+    if (int(L.radiance.w) == 2 && !(L.direction.w > L.params.x)) hardSpotArc[i] = hardConeArc(L, dir, rayPassesAt[i].xyz);
 #endif
   }
 }
@@ -505,9 +511,9 @@ void addTails(vec3 x, inout float tau[MAX_LIGHTS], vec3 tail[MAX_LIGHTS], float 
 
 // E p of light i over the view step [s0, s1]: a sun's from startRay, a point light's
 // integrated along the step.
-vec3 lightOnStep(int i, vec3 entry, vec3 dir, float s0, float s1) {
+vec3 lightOnStep(int i, vec3 dir, float s0, float s1) {
 #ifdef LOCAL_LIGHTS
-  if (int(lights[i].radiance.w) != 0) return pointLightStep(i, entry, dir, s0, s1);
+  if (int(lights[i].radiance.w) != 0) return pointLightStep(i, dir, s0, s1);
 #endif
   return sunLit[i];
 }
@@ -841,7 +847,7 @@ void main() {
       vec3 inScatter = vec3(0.0);
       for (int i = 0; i < LIGHT_COUNT; ++i) {
         float tb = j == SUBSTEPS - 1 ? lightTEnd[i] : lightTStart[i] * lightTRatio[i];
-        vec3 lit = visible[i] * lightOnStep(i, entry, dir, s + float(j) * h, s + float(j + 1) * h);
+        vec3 lit = visible[i] * lightOnStep(i, dir, s + float(j) * h, s + float(j + 1) * h);
         vec3 gathered = lit * (sigma[j] * h * attenuatedPhi(sigma[j] * h + tauShare[i], lightTStart[i], tb, viewStepT));
         inScatter += gathered;
 #if (defined(MAP_TAILS) || defined(SOLIDS)) && !defined(REFINE)
