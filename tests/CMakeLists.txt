@@ -6,6 +6,7 @@ target_link_libraries(haze_test_support PUBLIC haze_renderer haze_options GTest:
 target_compile_definitions(haze_test_support PUBLIC
   HAZE_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   HAZE_TEST_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden"
+  HAZE_BENCH_SCENES_DIR="${PROJECT_SOURCE_DIR}/bench/scenes"
   HAZE_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
 
 # One binary per suite; each test binary creates one EGL context.

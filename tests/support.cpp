@@ -6,7 +6,10 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <memory>
+
+#include <nlohmann/json.hpp>
 
 #include "half_grid.h"
 
@@ -38,9 +41,12 @@ const EglContext& context() { return gl().context; }
 
 std::filesystem::path dataDir() { return HAZE_TEST_DATA_DIR; }
 
-const char* const kDenseCloudTowardTheSun = R"("camera": {"position": [90.25, -35.99, 18.32], "look_at": [19.5, 19.5, 29.5], "up": [0, 1, 0], "fov_y_deg": 31.4},
-    "lights": [{"type": "directional", "direction": [0.592, -0.483, -0.493], "intensity": 4}],
-    "medium": {"density_scale": 84, "anisotropy": 0.75})";
+std::string denseCloudTowardTheSun() {
+  std::ifstream in(std::filesystem::path(HAZE_BENCH_SCENES_DIR) / "dense_cloud_toward_the_sun.json");
+  const nlohmann::json scene = nlohmann::json::parse(in);
+  const std::string keys = nlohmann::json{{"camera", scene.at("camera")}, {"lights", scene.at("lights")}, {"medium", scene.at("medium")}}.dump();
+  return keys.substr(1, keys.size() - 2);
+}
 
 std::filesystem::path outputDir() {
   std::filesystem::path dir = std::filesystem::path(HAZE_TEST_OUTPUT_DIR);

@@ -49,6 +49,6 @@ bool envFlag(const char* name);
 
 // The camera, lights and medium keys of bench/scenes/dense_cloud_toward_the_sun.json (the thin
 // cloud at density scale 84, seen nearly into its sun): the slices map's weakest scene.
-extern const char* const kDenseCloudTowardTheSun;
+std::string denseCloudTowardTheSun();
 
 }  // namespace haze::test

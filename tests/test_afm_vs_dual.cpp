@@ -67,7 +67,7 @@ TEST_P(AfmAgainstDual, RelativeRmseWithinTolerance) {
 // light: at 640x360, 3.2% at 56 slices and 4.1% at 64 against 1.7% at 60 (docs/RENDERING.md,
 // "Slices").
 TEST(Slices, EveryCountReadsTheLitRimAlike) {
-  Scene scene = parseSceneText(std::string(R"({"volume": "v", )") + kDenseCloudTowardTheSun +
+  Scene scene = parseSceneText(std::string(R"({"volume": "v", )") + denseCloudTowardTheSun() +
                                R"(, "quality": "preview", "output": {"width": 160, "height": 90}})");
   const auto file = dataDir() / "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb";
   Scene fine = scene;

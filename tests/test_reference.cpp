@@ -242,7 +242,7 @@ std::vector<Case> cases() {
           "medium": {"density_scale": 20, "anisotropy": 0.2}, "background": [0.1, 0.1, 0.1])",
        0.01, false, 0.5},
       {"real-dense-cloud-toward-the-sun", "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb",
-       kDenseCloudTowardTheSun, 0.01, false, 0.1},  // the lit rim: light that left the cloud short of TAU_CUT
+       denseCloudTowardTheSun(), 0.01, false, 0.1},  // the lit rim: light that left the cloud short of TAU_CUT
       {"real-block-of-active-tiles", "Housz_HSim_writer.vdb",
        R"("lights": [{"type": "directional", "direction": [-0.6, -1, -0.3], "intensity": 3}], "medium": {"density_scale": 0.05})",
        0.01, false, 0.5},
