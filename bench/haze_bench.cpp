@@ -192,12 +192,19 @@ int main(int argc, char** argv) {
           {MapLookup::NearestFetch, "afm, the arithmetic and one unfiltered fetch of the slices"},
           {MapLookup::TrilinearFetch, "afm, the arithmetic and one trilinear fetch of the slices"},
           {MapLookup::KnotFetches, "afm, the arithmetic and the warp knots' two fetches"}};
-      std::vector<std::unique_ptr<Renderer>> standIn;
-      for (const auto& [lookup, label] : standIns) {
-        standIn.push_back(std::make_unique<Renderer>());
-        standIn.back()->tuning.mapLookup = lookup;
-        standIn.back()->tuning.refine = false;  // its images are wrong by design
-      }
+      // Where llvmpipe places a program's machine code moves its time by up to half: two
+      // compiled copies of the same unlit march measured 53 and 80 ms in one run
+      // (docs/PERFORMANCE.md, fourteenth session), a stand-in 76 and 110 ms in two runs. So the
+      // floor, each stand-in and afm's pass run in kCopies renderers, each compiling its own
+      // copy, and their rows take the fastest copy.
+      constexpr int kCopies = 3;
+      std::vector<std::unique_ptr<Renderer>> standIn;  // kCopies a stand-in, one after another
+      for (const auto& [lookup, label] : standIns)
+        for (int c = 0; c < kCopies; ++c) {
+          standIn.push_back(std::make_unique<Renderer>());
+          standIn.back()->tuning.mapLookup = lookup;
+          standIn.back()->tuning.refine = false;  // its images are wrong by design
+        }
       const LightMap slicesMap = renderer.buildLightMap(gpu, slices, 0, ignored);
       std::vector<Scene> afm(maps.size(), scene);
       std::vector<LightMap> built;
@@ -206,11 +213,6 @@ int main(int argc, char** argv) {
         afm[k].quality.map = maps[k];
         built.push_back(renderer.buildLightMap(gpu, afm[k], 0, ignored));
       }
-      // Where llvmpipe places a program's machine code moves its time by up to half: two
-      // compiled copies of the same unlit march measured 53 and 80 ms in one run
-      // (docs/PERFORMANCE.md, fourteenth session). So the floor and afm's pass each run in
-      // kCopies renderers, each compiling its own copy, and their rows take the fastest copy.
-      constexpr int kCopies = 3;
       std::vector<std::unique_ptr<Renderer>> copies;  // besides `renderer`
       for (int c = 1; c < kCopies; ++c) copies.push_back(std::make_unique<Renderer>());
       auto copy = [&](int c) -> Renderer& { return c == 0 ? renderer : *copies[c - 1]; };
@@ -240,9 +242,11 @@ int main(int argc, char** argv) {
       std::printf("| %s (map %d, %d values, %d light / %d view steps, %d a lookup) | unlit march (fastest copy of %s) | %.1f | 1.00 | %.2f | |\n",
                   preset, q.mapSize, q.coefficients, q.lightSteps, q.viewSteps, q.samplesPerLookup, eachCopy(0).c_str(),
                   floorMs, floorMs / dualMs);
-      for (std::size_t k = 0; k < standIns.size(); ++k)
-        std::printf("| %s | %s | %.1f | %.2f | %.2f | |\n", preset, standIns[k].second, ms[kCopies + 1 + k],
-                    ms[kCopies + 1 + k] / floorMs, ms[kCopies + 1 + k] / dualMs);
+      for (std::size_t k = 0; k < standIns.size(); ++k) {
+        const std::size_t at = kCopies + 1 + kCopies * k;
+        std::printf("| %s | %s (fastest copy of %s) | %.1f | %.2f | %.2f | |\n", preset, standIns[k].second,
+                    eachCopy(at).c_str(), fastest(at), fastest(at) / floorMs, fastest(at) / dualMs);
+      }
       for (std::size_t k = 0; k < maps.size(); ++k) {
         const char* name = mapKindName(maps[k]);
         const std::size_t at = firstMap + (1 + kCopies) * k;
