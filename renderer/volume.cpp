@@ -70,7 +70,8 @@ void checkBytes(const std::filesystem::path& file, const std::string& gridName, 
 // Copies the active values of `grid` (voxels and tiles) into `out`, whose voxel 0 is index
 // coordinate `lo`; returns the largest value. NaN and infinite values become 0 with a warning
 // (SPEC §1 lets the loader reject or zero them; zeroing keeps real files with a stray NaN voxel
-// renderable). Active voxels are counted into `active`. `budget` bounds out.bytes() plus
+// renderable). Active voxels are counted into `active`, those zeroed too: the count is the
+// file's, as vdb_print and the grid's own count report it. `budget` bounds out.bytes() plus
 // `otherBytes`.
 template <typename GridT>
 float copyActive(const std::filesystem::path& file, const GridT& grid, openvdb::Coord lo, BrickGrid& out,
@@ -82,11 +83,11 @@ float copyActive(const std::filesystem::path& file, const GridT& grid, openvdb::
   // Counts `count` voxels of `value` and sets v to what is stored for them; false when there
   // is nothing to store (a zero, or a NaN or infinity, which counts as such).
   auto accept = [&](double value, std::uint64_t count, float& v) {
+    active += count;
     if (!std::isfinite(value)) {
       nonFinite += count;
       return false;
     }
-    active += count;
     v = static_cast<float>(std::max(0.0, value));
     maxValue = std::max(maxValue, v);
     return v != 0;

@@ -2,6 +2,9 @@
 // tests/data/MANIFEST.md), refusals with the file and the reason, and procedural edge cases.
 #include <openvdb/openvdb.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include <glm/gtc/matrix_transform.hpp>
 
 #include "error.h"
@@ -142,9 +145,43 @@ TEST(Loader, NegativeValuesAndNaNCountAsZero) {
   Volume nan = loadVolume(writeVdb("nan.vdb", {spec}));
   ASSERT_EQ(nan.warnings.size(), 1u);
   EXPECT_EQ(nan.warnings[0], "grid 'density': 32 NaN or infinite values were set to 0");
+  EXPECT_EQ(nan.activeVoxels, 64u) << "zeroed voxels stay the file's active voxels";
   EXPECT_EQ(nan.maxDensity, 1.0f);
   const std::vector<float> nanVoxels = nan.density.dense();
   EXPECT_EQ(std::count_if(nanVoxels.begin(), nanVoxels.end(), [](float d) { return !std::isfinite(d); }), 0);
+}
+
+// A real file with negative values and one NaN voxel (a scientific-visualisation block): each
+// voxel loads as OpenVDB reads it with negative values as 0, the NaN as 0 with a warning.
+TEST(Loader, ARealBlockWithNegativeValuesAndANaN) {
+  const auto file = dataDir() / "tomhepz_scivis-openvdb-blender_grid0.vdb";
+  Volume v = loadVolume(file);
+  EXPECT_EQ(v.gridName, "posdensity");
+  EXPECT_EQ(v.activeVoxels, 531441u) << "the NaN voxel is active in the file, so it counts";
+  ASSERT_EQ(v.grids.size(), 1u);
+  EXPECT_EQ(v.grids[0].activeVoxels, v.activeVoxels);
+  EXPECT_EQ(indexMinActive(v), glm::ivec3(-40));
+  EXPECT_EQ(indexMax(v), glm::ivec3(40));
+  ASSERT_EQ(v.warnings.size(), 1u);
+  EXPECT_EQ(v.warnings[0], "grid 'posdensity': 1 NaN or infinite values were set to 0");
+  openvdb::io::File vdb(file.string());
+  vdb.open();
+  const auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(vdb.readGrid("posdensity"));
+  vdb.close();
+  const std::vector<float> loaded = v.density.dense();
+  std::size_t negative = 0, mismatched = 0;
+  float largest = 0;
+  for (auto it = grid->cbeginValueOn(); it; ++it) {
+    const float value = *it;
+    const float expected = std::isfinite(value) ? std::max(value, 0.0f) : 0.0f;
+    const glm::ivec3 u = glm::ivec3(it.getCoord().x(), it.getCoord().y(), it.getCoord().z()) - v.indexMin;
+    negative += value < 0;
+    largest = std::max(largest, expected);
+    mismatched += loaded[(std::size_t(u.z) * v.dims.y + u.y) * v.dims.x + u.x] != expected;
+  }
+  EXPECT_GT(negative, 1000u) << "the file holds negative values";
+  EXPECT_EQ(mismatched, 0u);
+  EXPECT_EQ(v.maxDensity, largest);
 }
 
 // SPEC §1's half grids: OpenVDB 11's HalfGrid (type "Tree_half_5_4_3") reads as the same values

@@ -1,5 +1,5 @@
 // Both methods against an independent CPU rendering of SPEC §1 (reference.h), on a small
-// procedural cloud (a rotated, non-uniformly scaled grid with negative values) and five bundled
+// procedural cloud (a rotated, non-uniformly scaled grid with negative values) and six bundled
 // files, through every part of the model: suns, point and spot lights, the phase function from
 // g = -0.8 to 0.9, a camera inside the medium and one far off, solids and their shadows, colour
 // and blackbody emission from a grid on a transform of its own, with and without lights, a
@@ -246,6 +246,14 @@ std::vector<Case> cases() {
       {"real-block-of-active-tiles", "Housz_HSim_writer.vdb",
        R"("lights": [{"type": "directional", "direction": [-0.6, -1, -0.3], "intensity": 3}], "medium": {"density_scale": 0.05})",
        0.01, false, 0.5},
+      // A scientific block with negative values (they count as 0) lit by a hard spot at its
+      // centre, seen from inside: the cone's edge crosses view rays near its apex.
+      {"real-block-with-negative-values-and-a-hard-spot-inside", "tomhepz_scivis-openvdb-blender_grid0.vdb",
+       R"("camera": {"position": [22, 6, 26], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_y_deg": 60},
+          "lights": [{"type": "spot", "position": [0, 0, 0], "direction": [1, 0.2, 0.6], "inner_deg": 20, "outer_deg": 20,
+                      "intensity": 300}],
+          "medium": {"density_scale": 0.08})",
+       0.01},
       {"real-first-of-three-grids-named-density", "Autodesk_arnold-usd_grids.vdb",
        R"("lights": [{"type": "directional", "direction": [-0.5, -1, -0.3], "intensity": 3}], "medium": {"density_scale": 2})",
        0.01, false, 0.05},
