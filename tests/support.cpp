@@ -44,7 +44,8 @@ std::filesystem::path dataDir() { return HAZE_TEST_DATA_DIR; }
 std::string denseCloudTowardTheSun() {
   std::ifstream in(std::filesystem::path(HAZE_BENCH_SCENES_DIR) / "dense_cloud_toward_the_sun.json");
   const nlohmann::json scene = nlohmann::json::parse(in);
-  const std::string keys = nlohmann::json{{"camera", scene.at("camera")}, {"lights", scene.at("lights")}, {"medium", scene.at("medium")}}.dump();
+  const nlohmann::json kept = {{"camera", scene.at("camera")}, {"lights", scene.at("lights")}, {"medium", scene.at("medium")}};
+  const std::string keys = kept.dump();
   return keys.substr(1, keys.size() - 2);
 }
 
