@@ -613,13 +613,11 @@ float stepNearLights(vec3 entry, vec3 dir, float s, float dt, float sigmaMax) {
 }
 
 // Whether stepNearLights may shorten any step of the ray: whether its line passes a point or
-// spot light closer than its longest step over k. Most rays pass none, and skip it.
-bool passesNearLights(vec3 entry, vec3 dir) {
-  for (int i = 0; i < LIGHT_COUNT; ++i) {
-    vec3 rel = lights[i].position.xyz - entry;
-    float lineDistance = length(rel - dot(rel, dir) * dir);
-    if (int(lights[i].radiance.w) != 0 && nearLightK() * lineDistance < float(SUBSTEPS) * viewStepWorld) return true;
-  }
+// spot light closer than its longest step over k (its closest approach, from startRay). Most
+// rays pass none, and skip it.
+bool passesNearLights() {
+  for (int i = 0; i < LIGHT_COUNT; ++i)
+    if (int(lights[i].radiance.w) != 0 && nearLightK() * rayPassesAt[i].w < float(SUBSTEPS) * viewStepWorld) return true;
   return false;
 }
 #endif
@@ -692,7 +690,7 @@ void main() {
   const float phaseMax = henyeyGreenstein(1.0, abs(anisotropy));  // the phase function's largest value
   startRay(entry, dir);
 #ifdef LOCAL_LIGHTS
-  const bool nearLights = passesNearLights(entry, dir);
+  const bool nearLights = passesNearLights();
 #endif
   if (firstChunk == 1) {
     vec3 n, a;

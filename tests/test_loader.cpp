@@ -168,7 +168,6 @@ TEST(Loader, ARealBlockWithNegativeValuesAndANaN) {
   vdb.open();
   const auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(vdb.readGrid("posdensity"));
   vdb.close();
-  const std::vector<float> loaded = v.density.dense();
   std::size_t negative = 0, mismatched = 0;
   float largest = 0;
   for (auto it = grid->cbeginValueOn(); it; ++it) {
@@ -177,7 +176,7 @@ TEST(Loader, ARealBlockWithNegativeValuesAndANaN) {
     const glm::ivec3 u = glm::ivec3(it.getCoord().x(), it.getCoord().y(), it.getCoord().z()) - v.indexMin;
     negative += value < 0;
     largest = std::max(largest, expected);
-    mismatched += loaded[(std::size_t(u.z) * v.dims.y + u.y) * v.dims.x + u.x] != expected;
+    mismatched += v.density.at(u) != expected;
   }
   EXPECT_GT(negative, 1000u) << "the file holds negative values";
   EXPECT_EQ(mismatched, 0u);
