@@ -315,15 +315,19 @@ float litShare(int i, vec3 entry, vec3 dir, float s, float dt, float atStart, fl
 const int MAX_ANGULAR_PARTS = 64;
 uniform float angularPart;  // radians: finer for a peaked phase function or a soft cone edge
 
-// Where the ray entry + t dir passes light point `position`: at t = tClosest, at distance d
-// (returned, at least sceneEpsilon), toward unit nPerp.
-float closestApproach(vec3 position, vec3 entry, vec3 dir, out float tClosest, out vec3 nPerp) {
+// Where a view ray passes a point or spot light: its closest approach, at t = tClosest on the
+// ray, at distance d (at least sceneEpsilon), the light toward unit nPerp from there.
+struct Passing {
+  vec3 nPerp;
+  float d, tClosest;
+};
+
+Passing closestApproach(vec3 position, vec3 entry, vec3 dir) {
   vec3 rel = position - entry;
-  tClosest = dot(rel, dir);
+  float tClosest = dot(rel, dir);
   vec3 toLightPerp = rel - tClosest * dir;
   float d = max(length(toLightPerp), sceneEpsilon);
-  nPerp = toLightPerp / d;
-  return d;
+  return Passing(toLightPerp / d, d, tClosest);
 }
 
 #ifdef HARD_SPOTS
@@ -350,15 +354,13 @@ vec2 hardConeArc(LightData L, vec3 dir, vec3 nPerp) {
 }
 #endif
 
-// Per view ray and light, set by startRay: where the ray passes a point or spot light (its
-// closest approach: nPerp toward the light, at distance d, at t = tClosest), as (nPerp, d) and tClosest.
-vec4 rayPassesAt[MAX_LIGHTS];
-float rayPassesT[MAX_LIGHTS];
+// Per view ray and light, set by startRay: where the ray passes each point or spot light.
+Passing passing[MAX_LIGHTS];
 
 vec3 pointLightStep(int i, vec3 dir, float s0, float s1) {
   LightData L = lights[i];
-  vec3 nPerp = rayPassesAt[i].xyz;  // from the ray's closest point toward the light
-  float d = rayPassesAt[i].w, tClosest = rayPassesT[i];
+  vec3 nPerp = passing[i].nPerp;  // from the ray's closest point toward the light
+  float d = passing[i].d, tClosest = passing[i].tClosest;
   float a = (s0 - tClosest) / d, b = (s1 - tClosest) / d;
   // atan(b) - atan(a) without cancellation when both are large and alike.
   float dPhi = a * b > -1.0 ? atan((b - a) / (1.0 + a * b)) : atan(b) - atan(a);
@@ -404,15 +406,11 @@ void startRay(vec3 entry, vec3 dir) {
     sunMapPerS[i] = vec3(perS.xy / L.ortho.zw, perS.z);
 #endif
 #ifdef LOCAL_LIGHTS
-    if (int(L.radiance.w) != 0) {
-      vec3 nPerp;
-      float d = closestApproach(L.position.xyz, entry, dir, rayPassesT[i], nPerp);
-      rayPassesAt[i] = vec4(nPerp, d);
-    }
+    if (int(L.radiance.w) != 0) passing[i] = closestApproach(L.position.xyz, entry, dir);
 #endif
 #ifdef HARD_SPOTS
     hardSpotArc[i] = vec2(-PI, PI);
-    if (int(L.radiance.w) == 2 && !(L.direction.w > L.params.x)) hardSpotArc[i] = hardConeArc(L, dir, rayPassesAt[i].xyz);
+    if (int(L.radiance.w) == 2 && !(L.direction.w > L.params.x)) hardSpotArc[i] = hardConeArc(L, dir, passing[i].nPerp);
 #endif
   }
 }
@@ -617,7 +615,7 @@ float stepNearLights(vec3 entry, vec3 dir, float s, float dt, float sigmaMax) {
 // rays pass none, and skip it.
 bool passesNearLights() {
   for (int i = 0; i < LIGHT_COUNT; ++i)
-    if (int(lights[i].radiance.w) != 0 && nearLightK() * rayPassesAt[i].w < float(SUBSTEPS) * viewStepWorld) return true;
+    if (int(lights[i].radiance.w) != 0 && nearLightK() * passing[i].d < float(SUBSTEPS) * viewStepWorld) return true;
   return false;
 }
 #endif
