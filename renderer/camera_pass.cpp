@@ -157,10 +157,22 @@ using namespace pass;
 Image Renderer::render(const GpuVolume& volume, const Scene& scene, const std::vector<const LightMap*>& maps,
                        PassTimes& times) const {
   const bool afm = scene.method == Method::Afm;
-  // Caller mistakes: one map per light, built for this scene's map parameters.
+  // Caller mistakes: one map per light (none for a dark one), built for this scene's map parameters.
   assert(!afm || maps.size() == scene.lights.size());
+  // Dark lights add nothing: the march goes on without them, as if the scene had none.
+  if (std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return l.dark(); })) {
+    Scene lit = scene;
+    lit.lights.clear();
+    std::vector<const LightMap*> litMaps;
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+      if (scene.lights[i].dark()) continue;
+      lit.lights.push_back(scene.lights[i]);
+      if (afm) litMaps.push_back(maps[i]);
+    }
+    return render(volume, lit, litMaps, times);
+  }
   assert(!afm || std::all_of(maps.begin(), maps.end(), [&](const LightMap* map) {
-           return map->coefficientCount == scene.quality.coefficients && map->kind == scene.quality.map;
+           return map && map->coefficientCount == scene.quality.coefficients && map->kind == scene.quality.map;
          }));
   Stopwatch cameraClock;
   Camera camera = scene.camera.value_or(Camera{});

@@ -73,8 +73,9 @@ int mapLevel(const VolumeShape& shape, const Scene& scene, int index, int baseLe
 LevelPlan planLevels(const VolumeShape& shape, const Scene& scene, int baseLevel) {
   LevelPlan plan;
   plan.view = std::max(wantedLevel(shape, scene), baseLevel);
-  if (scene.method == Method::Afm)
-    for (int i = 0; i < int(scene.lights.size()); ++i) plan.maps.push_back(mapLevel(shape, scene, i, baseLevel));
+  if (scene.method == Method::Afm)  // a dark light builds no map: it asks for no level of its own
+    for (int i = 0; i < int(scene.lights.size()); ++i)
+      plan.maps.push_back(scene.lights[i].dark() ? plan.view : mapLevel(shape, scene, i, baseLevel));
   plan.levels.insert(plan.maps.begin(), plan.maps.end());
   plan.levels.insert(plan.view);
   return plan;

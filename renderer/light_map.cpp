@@ -341,6 +341,7 @@ void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   long faces = 0;
   std::uint64_t size = 0;  // the largest face: the camera pass stacks every light's faces at it
   for (const Light& light : scene.lights) {
+    if (light.dark()) continue;
     LightGpu g = lightBasics(light, volume);
     fitProjection(g, light, volume, scene);
     faces += long(g.params.y);

@@ -127,9 +127,15 @@ Image Renderer::renderScene(const GpuVolume& volume, const Scene& requested, Pas
   std::vector<LightMap> maps;
   std::vector<const LightMap*> pointers;
   if (scene.method == Method::Afm) {
-    for (std::size_t i = 0; i < scene.lights.size(); ++i)
+    maps.reserve(scene.lights.size());  // pointers into it stay valid
+    for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+      if (scene.lights[i].dark()) {
+        pointers.push_back(nullptr);
+        continue;
+      }
       maps.push_back(buildLightMap(i < mapVolumes.size() ? *mapVolumes[i] : volume, scene, int(i), times));
-    for (const auto& m : maps) pointers.push_back(&m);
+      pointers.push_back(&maps.back());
+    }
   }
   return render(volume, scene, pointers, times);
 }

@@ -1,6 +1,7 @@
 // The scene of ../shared/SPEC.md §2 as typed values, and its strict JSON reader.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -46,6 +47,10 @@ struct Light {
   glm::dvec3 color{1};
   double intensity = 1;
   double innerDeg = 20, outerDeg = 30;  // spot half-angles
+
+  // Whether it lights nothing (colour times intensity 0 in every channel, as a light turned
+  // off): renders leave it out, building no map for it and reading none.
+  bool dark() const { return glm::all(glm::equal(color * intensity, glm::dvec3(0))); }
 };
 
 enum class SolidType { Plane, Box, Sphere };
@@ -171,6 +176,11 @@ struct Scene {
   Method method = Method::Afm;
   Output output;
 };
+
+// Whether a render of the scene reads light maps: afm, and a light that is not dark.
+inline bool readsLightMaps(const Scene& scene) {
+  return scene.method == Method::Afm && std::any_of(scene.lights.begin(), scene.lights.end(), [](const Light& l) { return !l.dark(); });
+}
 
 // Parses and validates; throws Error(InvalidScene) whose subject is the offending field.
 Scene parseScene(const nlohmann::json& json);

@@ -155,6 +155,10 @@ RenderResult RenderService::render(const Scene& requested) {
   renderer_->fitMaps(volume, scene);
   if (scene.method == Method::Afm) {
     for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+      if (scene.lights[i].dark()) {  // builds no map (Renderer::render leaves it out)
+        maps.push_back(nullptr);
+        continue;
+      }
       // A map depends on its level's voxels.
       const GpuVolume& mapVolume = *resident.levels.at(resident.plan.maps[i]);
       const std::string key =
@@ -173,7 +177,7 @@ RenderResult RenderService::render(const Scene& requested) {
   result.image = renderer_->render(volume, scene, maps, result.times);
 
   std::lock_guard lock(mutex_);
-  if (scene.method == Method::Afm && !scene.lights.empty()) (result.afmCacheHit ? stats_.afmHits : stats_.afmMisses)++;
+  if (readsLightMaps(scene)) (result.afmCacheHit ? stats_.afmHits : stats_.afmMisses)++;
   stats_.afmBytes = 0;
   for (const CachedMap& m : maps_) stats_.afmBytes += m.map.bytes;
   // Evict least recently used maps over budget, never the ones this render just used.

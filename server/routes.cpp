@@ -257,8 +257,7 @@ void addRoutes(httplib::Server& server, const ServerConfig& config, VolumeStore&
       timing += entry;
     }
     res.set_header("Server-Timing", timing);
-    const bool mapped = parsed.method == Method::Afm && !parsed.lights.empty();  // else no map exists
-    res.set_header("X-Haze-AFM-Cache", !mapped ? "none" : result.afmCacheHit ? "hit" : "miss");
+    res.set_header("X-Haze-AFM-Cache", !readsLightMaps(parsed) ? "none" : result.afmCacheHit ? "hit" : "miss");
     res.set_header("X-Haze-Level", std::to_string(result.level));
     res.set_header("X-Haze-Volume", parsed.volume);
     const Output& out = parsed.output;

@@ -171,6 +171,34 @@ TEST(LeaveOut, NoLightsNoLightPassAndDualBuildsNoMap) {
   EXPECT_FALSE(ran(render(renderer(), gpu, scene).times, "light_map"));
 }
 
+// A light turned off (colour or intensity 0) builds no map, and the march leaves it out: the
+// image is, byte for byte, that of the scene without it.
+TEST(LeaveOut, DarkLightsCostNothing) {
+  Volume volume = loadVolume(twoBlobs());
+  GpuVolume gpu = renderer().upload(volume);
+  for (Method method : {Method::Afm, Method::Dual}) {
+    Scene scene = small();
+    scene.method = method;
+    Light point;
+    point.type = LightType::Point;
+    point.position = {0.3, 0.3, 0.3};  // inside the box: a cube map, were it built
+    point.intensity = 0;
+    Light spot = point;
+    spot.type = LightType::Spot;
+    spot.direction = {0, -1, 0};
+    spot.position = {0.5, 1.5, 0.5};
+    spot.intensity = 2;
+    spot.color = {0, 0, 0};
+    Scene withDark = scene;
+    withDark.lights = {point, scene.lights[0], spot};
+    Rendered lit = render(renderer(), gpu, scene), dark = render(renderer(), gpu, withDark);
+    EXPECT_EQ(dark.image.rgba, lit.image.rgba) << methodName(method);
+    EXPECT_EQ(dark.times.march.samples, lit.times.march.samples) << methodName(method);
+    EXPECT_FALSE(ran(dark.times, "light_map_0") || ran(dark.times, "light_map_2")) << methodName(method);
+    EXPECT_EQ(ran(dark.times, "light_map_1"), method == Method::Afm);
+  }
+}
+
 TEST(LeaveOut, EachMapIsOnlyAsLargeAsTheQualityAsks) {
   Volume volume = loadVolume(twoBlobs());
   GpuVolume gpu = renderer().upload(volume);

@@ -71,7 +71,10 @@ struct Case {
   const char* name;
   const char* file;  // under tests/data; empty: the procedural cloud
   std::string body;  // the scene's keys but volume, quality and output
-  double tolerance;  // relative RMSE against the reference, for either method at `final`
+  // Relative RMSE against the reference, for either method at `final`: about three times what
+  // the worse of them measures (docs/VALIDATION.md), and never below 0.1%, for a GPU's texture
+  // filtering, so that a change which loses accuracy fails.
+  double tolerance;
   bool transparent = false;
   double stepVoxels = 0.25;  // the reference's march step
 };
@@ -97,16 +100,16 @@ std::vector<Case> cases() {
       {"sun-forward-scattering", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.4, -1, -0.3], "color": [1, 0.8, 0.6], "intensity": 3}],
           "medium": {"density_scale": 2, "albedo": [0.9, 0.8, 0.7], "anisotropy": 0.6}, "background": [0.05, 0.1, 0.2])",
-       0.01},
+       0.001},
       {"point-light-inside", "",
        kCloudCamera + R"("lights": [{"type": "point", "position": [0.3, -0.2, 0.1], "intensity": 0.6}],
           "medium": {"density_scale": 1.5})",
-       0.01, true},
+       0.001, true},
       {"spot-edge-across-the-cloud", "",
        kCloudCamera + R"("lights": [{"type": "spot", "position": [1.5, 1.2, 0.8], "direction": [-1.2, -1.4, -0.7], "inner_deg": 6,
                       "outer_deg": 16, "intensity": 8}],
           "medium": {"density_scale": 2, "anisotropy": -0.3})",
-       0.01},
+       0.001},
       {"solids-and-their-shadows", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.3, -1, -0.2], "intensity": 2},
                      {"type": "point", "position": [-0.8, 0.4, 0.9], "color": [0.4, 0.6, 1], "intensity": 1.5}],
@@ -125,7 +128,7 @@ std::vector<Case> cases() {
           "solids": [{"type": "plane", "point": [0, -1.3, 0], "normal": [0, 1, 0]},
                      {"type": "sphere", "center": [1.35, -0.85, 0.1], "radius": 0.15},
                      {"type": "sphere", "center": [0.9, -1.2, 0.3], "radius": 0.1}])",
-       0.01},
+       0.001},
       {"a-plane-seen-from-behind-through-the-cloud", "",
        R"("camera": {"position": [0.9, -1.7, 1.5], "look_at": [0.2, -0.5, 0.1], "up": [0, 1, 0], "fov_y_deg": 50},
           "lights": [{"type": "directional", "direction": [-0.3, -1, -0.2], "intensity": 2},
@@ -137,11 +140,11 @@ std::vector<Case> cases() {
       {"colour-emission-on-its-own-grid", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 1}], "medium": {"density_scale": 1},
           "emission": {"grid": "heat", "color": [1, 0.45, 0.12], "intensity": 4})",
-       0.01},
+       0.001},
       {"blackbody-emission", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 0.5}], "medium": {"density_scale": 1},
           "emission": {"grid": "heat", "mode": "blackbody", "temperature_scale": 1500, "intensity": 3})",
-       0.01},
+       0.001},
       {"sparks-finer-than-the-cloud", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [0, -1, 0], "intensity": 0.3}], "medium": {"density_scale": 0.5},
           "emission": {"grid": "sparks", "color": [1, 0.8, 0.3], "intensity": 1})",
@@ -152,12 +155,12 @@ std::vector<Case> cases() {
                       "intensity": 3},
                      {"type": "directional", "direction": [1, -0.2, -0.3], "color": [1, 0.7, 0.4], "intensity": 1}],
           "medium": {"density_scale": 1, "anisotropy": 0.5})",
-       0.01, false, 0.1},
+       0.001, false, 0.1},
       {"spot-inside-the-cloud", "",
        kCloudCamera + R"("lights": [{"type": "spot", "position": [0.25, -0.1, 0.15], "direction": [1, -0.3, 0.4], "inner_deg": 25,
                                      "outer_deg": 40, "color": [0.5, 0.8, 1], "intensity": 0.4}],
           "medium": {"density_scale": 1.5, "anisotropy": 0.3})",
-       0.01},
+       0.0015},
       // Seen through the cloud at density scale 16, the light lies past where the view is
       // opaque (T < 1e-4), yet the pixels whose rays pass it gather E / r^2 from it: the early
       // stop dropped them (37% off in both methods, and further off with more steps).
@@ -165,7 +168,7 @@ std::vector<Case> cases() {
        R"("camera": {"position": [0.76, 1.37, 0.36], "look_at": [0.54, -0.37, 0.28], "up": [0, 1, 0], "fov_y_deg": 27},
           "lights": [{"type": "point", "position": [0.272, -0.2, 0.358], "color": [0.46, 0.53, 0.52], "intensity": 4.7}],
           "medium": {"density_scale": 16.4, "albedo": [0.59, 0.14, 0.8], "anisotropy": -0.41})",
-       0.01, false, 0.1},
+       0.008, false, 0.1},
       // The camera inside the cloud at density scale 11 with one sun (random seed 249), so dim
       // that the background seen through a view transmittance of 1e-4 outweighs the medium:
       // the early stop added it there, 4.2x the image in both methods. And every sample it
@@ -176,13 +179,13 @@ std::vector<Case> cases() {
           "lights": [{"type": "directional", "direction": [-0.9698, 0.4625, 0.6687], "color": [0.838, 0.875, 0.506], "intensity": 4.156}],
           "medium": {"density_scale": 11.15, "albedo": [0.966, 0.582, 0.325], "anisotropy": -0.519},
           "background": [0.18, 0.1975, 0.2117])",
-       0.02, false, 0.04},
+       0.005, false, 0.04},
       // A spot of 4 degrees from outside the cloud: its map is a frustum around its cone.
       {"narrow-spot-from-outside", "",
        kCloudCamera + R"("lights": [{"type": "spot", "position": [1.4, 1.6, -0.6], "direction": [-1.1, -1.8, 0.7], "inner_deg": 2.5,
                                      "outer_deg": 4, "intensity": 60}],
           "medium": {"density_scale": 3, "anisotropy": 0.2})",
-       0.01},
+       0.0015},
       // A beam 10 degrees across from inside the cloud, seen side-on from its apex outward: each
       // view step's light is integrated in the angle seen from the light, and a 3-point Gauss
       // rule across the cone's jump kept up to a part's share of error whatever the view steps
@@ -191,61 +194,76 @@ std::vector<Case> cases() {
        R"("camera": {"position": [0.3, -0.2, 1.6], "look_at": [0.3, -0.2, 0.1], "up": [0, 1, 0], "fov_y_deg": 40},
           "lights": [{"type": "spot", "position": [0.1, -0.2, 0.1], "direction": [1, 0.1, 0], "inner_deg": 5, "outer_deg": 5, "intensity": 2}],
           "medium": {"density_scale": 2, "albedo": [0.9, 0.8, 0.7], "anisotropy": 0.2})",
-       0.01},
+       0.003},
       // The same beam with a soft edge 1 degree wide, narrower than the reference's steps at
       // 0.05 r: the reference now halves them across it.
       {"soft-narrow-beam-seen-side-on", "",
        R"("camera": {"position": [0.3, -0.2, 1.6], "look_at": [0.3, -0.2, 0.1], "up": [0, 1, 0], "fov_y_deg": 40},
           "lights": [{"type": "spot", "position": [0.1, -0.2, 0.1], "direction": [1, 0.1, 0], "inner_deg": 4, "outer_deg": 5, "intensity": 2}],
           "medium": {"density_scale": 2, "albedo": [0.9, 0.8, 0.7], "anisotropy": 0.2})",
-       0.01},
+       0.003},
+      // Eight lights, as many as a scene may hold (Limits::kMaxLights), of every kind: three suns, two
+      // point lights outside the box and one inside that is turned off, a soft and a hard spot.
+      {"eight-lights-of-every-kind", "",
+       kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.4, -1, -0.3], "color": [1, 0.9, 0.8], "intensity": 2},
+                     {"type": "directional", "direction": [0.7, -0.5, 0.2], "color": [0.3, 0.5, 1], "intensity": 1},
+                     {"type": "directional", "direction": [0, 1, 0], "intensity": 0.5},
+                     {"type": "point", "position": [1.3, -0.5, -0.2], "intensity": 0.6},
+                     {"type": "point", "position": [1.2, 0.4, 0.8], "color": [1, 0.5, 0.2], "intensity": 1},
+                     {"type": "point", "position": [-0.5, 0.2, 0.3], "intensity": 0},
+                     {"type": "spot", "position": [0.3, 1.2, 0.1], "direction": [0, -1, 0], "inner_deg": 10, "outer_deg": 25, "intensity": 3},
+                     {"type": "spot", "position": [-0.9, -0.3, 0.9], "direction": [1.2, 0.1, -0.8], "inner_deg": 8, "outer_deg": 8,
+                      "intensity": 4}],
+          "medium": {"density_scale": 2, "albedo": [0.9, 0.85, 0.8], "anisotropy": 0.6},
+          "solids": [{"type": "plane", "point": [0, -0.8, 0], "normal": [0, 1, 0], "albedo": [0.6, 0.6, 0.6]}])",
+       0.001},
       {"plane-through-the-cloud-two-suns", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.2, -1, -0.6], "intensity": 2},
                                     {"type": "directional", "direction": [0.8, -0.3, -0.5], "color": [1, 0.5, 0.3], "intensity": 1}],
           "medium": {"density_scale": 2, "anisotropy": -0.2},
           "solids": [{"type": "plane", "point": [0, -0.25, 0], "normal": [0.1, 1, 0.2], "albedo": [0.7, 0.7, 0.7]}],
           "background": [0.02, 0.02, 0.05])",
-       0.01},
+       0.001},
       {"looking-into-the-sun-g-0-9", "",
        R"("camera": {"position": [0.3, 1.9, 0.6], "look_at": [0.1, -0.3, 0.1], "up": [0, 0, 1], "fov_y_deg": 50},
           "lights": [{"type": "directional", "direction": [0.1, 1, 0.2], "intensity": 3}],
           "medium": {"density_scale": 1, "anisotropy": 0.9})",
-       0.01},
+       0.001},
       {"back-scattering-point-light-outside", "",
        kCloudCamera + R"("lights": [{"type": "point", "position": [0.7, 0.3, 1.0], "intensity": 0.5}],
           "medium": {"density_scale": 2, "anisotropy": -0.8})",
-       0.01},
+       0.001},
       {"stiff-cloud-density-scale-300", "",
        kCloudCamera + R"("lights": [{"type": "directional", "direction": [-0.4, -1, -0.3], "intensity": 3}],
           "medium": {"density_scale": 300})",
-       0.01, false, 0.05},
+       0.005, false, 0.05},
       {"far-camera-narrow-fov", "",
        R"("camera": {"position": [300, 200, 800], "look_at": [0.1, -0.3, 0.1], "up": [0, 1, 0], "fov_y_deg": 0.15},
           "lights": [{"type": "directional", "direction": [-0.4, -1, -0.3], "intensity": 3}],
           "medium": {"density_scale": 2})",
-       0.01},
+       0.001},
       {"emission-without-lights", "",
        kCloudCamera + R"("lights": [], "medium": {"density_scale": 1},
           "emission": {"grid": "heat", "color": [1, 0.45, 0.12], "intensity": 4})",
-       0.01, true},
+       0.001, true},
       {"wide-spot-albedo-with-a-zero-channel", "",
        kCloudCamera + R"("lights": [{"type": "spot", "position": [0.3, 0.9, 0.1], "direction": [0, -1, 0.1], "inner_deg": 60,
                                      "outer_deg": 89, "color": [1, 0.2, 0], "intensity": 2}],
           "medium": {"density_scale": 1.5, "albedo": [1, 0, 0.5]})",
-       0.01},
+       0.001},
       {"real-torus-under-a-sun", "Autodesk_arnold-usd_torus01.vdb",
        R"("lights": [{"type": "directional", "direction": [-1, -1, -0.5], "intensity": 3}],
           "medium": {"density_scale": 0.2, "anisotropy": 0.3})",
-       0.01, false, 0.05},
+       0.0025, false, 0.05},
       {"real-unnamed-thin-cloud", "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb",
        R"("lights": [{"type": "directional", "direction": [0.5, -1, 0.2], "intensity": 3}],
           "medium": {"density_scale": 20, "anisotropy": 0.2}, "background": [0.1, 0.1, 0.1])",
-       0.01, false, 0.5},
+       0.0025, false, 0.5},
       {"real-dense-cloud-toward-the-sun", "TakebeUmi_py_stormscape_for_submission_output_cube_fluid_40_frame_0121.vdb",
        denseCloudTowardTheSun(), 0.01, false, 0.1},  // the lit rim: light that left the cloud short of TAU_CUT
       {"real-block-of-active-tiles", "Housz_HSim_writer.vdb",
        R"("lights": [{"type": "directional", "direction": [-0.6, -1, -0.3], "intensity": 3}], "medium": {"density_scale": 0.05})",
-       0.01, false, 0.5},
+       0.002, false, 0.5},
       // A scientific block with negative values (they count as 0) lit by a hard spot at its
       // centre, seen from inside: the cone's edge crosses view rays near its apex.
       {"real-block-with-negative-values-and-a-hard-spot-inside", "tomhepz_scivis-openvdb-blender_grid0.vdb",
@@ -253,14 +271,14 @@ std::vector<Case> cases() {
           "lights": [{"type": "spot", "position": [0, 0, 0], "direction": [1, 0.2, 0.6], "inner_deg": 20, "outer_deg": 20,
                       "intensity": 300}],
           "medium": {"density_scale": 0.08})",
-       0.01},
+       0.005},
       {"real-first-of-three-grids-named-density", "Autodesk_arnold-usd_grids.vdb",
        R"("lights": [{"type": "directional", "direction": [-0.5, -1, -0.3], "intensity": 3}], "medium": {"density_scale": 2})",
-       0.01, false, 0.05},
+       0.001, false, 0.05},
       {"real-fire-lit-from-inside", "PixarAnimationStudios_OpenUSD_densityAndHeat.vdb",
        R"("lights": [{"type": "point", "position": [0, 0, 12], "intensity": 40}], "medium": {"density_scale": 1.5},
           "emission": {"grid": "heat", "mode": "blackbody", "temperature_scale": 2500, "intensity": 4})",
-       0.01, true},
+       0.0015, true},
   };
 }
 
@@ -305,7 +323,7 @@ TEST_P(Reference, BothMethodsAtFinalMatchTheIndependentRendering) {
   const Image coarser = renderReference(fileOf(c), scene, 2 * c.stepVoxels);
   const double referenceSelf = relativeRmse(coarser, reference);
   std::cout << c.name << ": the reference at twice its step is " << referenceSelf << " from it\n";
-  ASSERT_LT(referenceSelf, 0.2 * c.tolerance) << "the reference is converged well past the tolerance";
+  ASSERT_LT(referenceSelf, 0.5 * c.tolerance) << "the reference is converged well within the tolerance";
   expectBothMethodsMatch(c, scene, reference, c.tolerance, c.name);
   // The sparse layout too: its brick atlas, and the emission's own texture beside it.
   const Renderer& sparse = withLayout(VolumeLayout::Sparse);
@@ -350,15 +368,31 @@ INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
 nlohmann::json jsonOf(const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
 glm::dvec3 pointOf(const nlohmann::json& v) { return glm::dvec3(v[0], v[1], v[2]); }
 
+// A number drawn uniformly from [a, b). std::uniform_real_distribution maps the engine's output
+// as each standard library likes; this is libstdc++'s mapping (generate_canonical of two 32-bit
+// draws), so a seed makes the same scene with any library.
+double uniformDraw(std::mt19937& rng, double a, double b) {
+  const double low = double(rng()), high = double(rng());
+  const double canonical = std::min((low + high * 4294967296.0) / 18446744073709551616.0, std::nextafter(1.0, 0.0));
+  return canonical * (b - a) + a;
+}
+
+// A vector of three draws from [a, b), z drawn first: the order GCC gave the arguments of
+// glm::dvec3(draw, draw, draw), which C++ leaves unspecified.
+glm::dvec3 drawVector(std::mt19937& rng, double a, double b) {
+  const double z = uniformDraw(rng, a, b), y = uniformDraw(rng, a, b), x = uniformDraw(rng, a, b);
+  return glm::dvec3(x, y, z);
+}
+
 // A random scene of every part of the model at once, around the procedural cloud: one to three
 // lights of any kind, inside or around it, any phase function, albedo and density scale, the
 // camera anywhere (inside too), solids that may overlap, hide lights or be seen from behind,
 // emission, transparent output.
 nlohmann::json randomScene(std::mt19937& rng) {
-  auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  auto uniform = [&](double a, double b) { return uniformDraw(rng, a, b); };
   auto chance = [&](double p) { return uniform(0, 1) < p; };
-  auto offset = [&](double r) { return glm::dvec3(uniform(-r, r), uniform(-r, r), uniform(-r, r)); };
-  auto colour = [&] { return jsonOf(glm::dvec3(uniform(0.2, 1), uniform(0.2, 1), uniform(0.2, 1))); };
+  auto offset = [&](double r) { return drawVector(rng, -r, r); };
+  auto colour = [&] { return jsonOf(drawVector(rng, 0.2, 1)); };
   const glm::dvec3 centre(0.3, -0.2, 0.1);
   auto near = [&](double r) { return centre + r * glm::normalize(offset(1)); };
 
@@ -383,12 +417,12 @@ nlohmann::json randomScene(std::mt19937& rng) {
     }
   }
   scene["medium"] = {{"density_scale", std::exp(uniform(std::log(0.2), std::log(30)))},
-                     {"albedo", jsonOf(glm::dvec3(uniform(0, 1), uniform(0, 1), uniform(0, 1)))},
+                     {"albedo", jsonOf(drawVector(rng, 0, 1))},
                      {"anisotropy", uniform(-0.9, 0.9)}};
-  scene["background"] = jsonOf(glm::dvec3(uniform(0, 0.3), uniform(0, 0.3), uniform(0, 0.3)));
+  scene["background"] = jsonOf(drawVector(rng, 0, 0.3));
   if (chance(0.5)) {
-    const glm::dvec3 low = centre - glm::dvec3(uniform(0, 0.6), uniform(0, 0.6), uniform(0, 0.6));
-    const glm::dvec3 high = centre + glm::dvec3(uniform(0, 0.6), uniform(0, 0.6), uniform(0, 0.6));
+    const glm::dvec3 low = centre - drawVector(rng, 0, 0.6);
+    const glm::dvec3 high = centre + drawVector(rng, 0, 0.6);
     scene["solids"] = {
         {{"type", "plane"}, {"point", {0, uniform(-0.9, -0.3), 0}}, {"normal", {uniform(-0.3, 0.3), 1, uniform(-0.3, 0.3)}}, {"albedo", {0.5, 0.5, 0.5}}},
         {{"type", "sphere"}, {"center", jsonOf(centre + offset(0.5))},
@@ -405,7 +439,7 @@ nlohmann::json randomScene(std::mt19937& rng) {
 // straight down), a spot aimed along one, the camera on an axis through the cloud's centre or
 // given by its matrix, a light where the camera is, a light on a solid's surface.
 nlohmann::json placedOnAxes(nlohmann::json scene, std::mt19937& rng) {
-  auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  auto uniform = [&](double a, double b) { return uniformDraw(rng, a, b); };
   auto chance = [&](double p) { return uniform(0, 1) < p; };
   auto axis = [&] {
     if (chance(0.5)) return glm::dvec3(0, -1, 0);
@@ -525,7 +559,7 @@ void expectRandomSceneMatches(int seed, bool onAxes, const Moved* moved = nullpt
     if (moved) body = movedScene(body, *moved);
     const std::string text = body.dump();
     c.body = text.substr(1, text.size() - 2);
-    c.transparent = std::uniform_real_distribution<double>(0, 1)(rng) < 0.3;
+    c.transparent = uniformDraw(rng, 0, 1) < 0.3;
     c.stepVoxels = body["medium"]["density_scale"].get<double>() * (moved ? moved->scale : 1) > 10 ? 0.1 : 0.25;
     std::cout << "scene: " << text << "\n";
     scene = sceneOf(c, R"("final")");

@@ -257,6 +257,26 @@ TEST(Server, RendersPngAndExrWithTimingsAndTheAfmCache) {
   EXPECT_NE(metrics->body.find("haze_stored_volumes 1"), std::string::npos);
 }
 
+// A light turned off builds no map (X-Haze-AFM-Cache: none, no light_map pass); turned on, it
+// builds one, and a second render reuses it.
+TEST(Server, ADarkLightBuildsNoMapUntilItIsTurnedOn) {
+  Server server;
+  auto c = server.client();
+  ASSERT_EQ(upload(c, kTorus)->status, 201);
+  json scene = smallScene();
+  scene["lights"] = {{{"type", "point"}, {"position", {-6, 1, 5}}, {"intensity", 0}}};
+  auto off = render(c, scene);
+  ASSERT_EQ(off->status, 200) << off->body;
+  EXPECT_EQ(off->get_header_value("X-Haze-AFM-Cache"), "none");
+  EXPECT_EQ(off->get_header_value("Server-Timing").find("light_map"), std::string::npos);
+  scene["lights"][0]["intensity"] = 40;
+  auto on = render(c, scene);
+  EXPECT_EQ(on->get_header_value("X-Haze-AFM-Cache"), "miss");
+  EXPECT_NE(on->get_header_value("Server-Timing").find("light_map_0;dur="), std::string::npos);
+  EXPECT_NE(on->body, off->body);
+  EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "hit");
+}
+
 // The level of detail a render used comes back in X-Haze-Level; a coarser level than the file's
 // shows its coarsening as a `lod` pass; each level is a resident volume of its own.
 TEST(Server, TheLevelOfDetailIsReported) {
