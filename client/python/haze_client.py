@@ -39,7 +39,7 @@ class RenderResult:
     def __init__(self, image: bytes, content_type: str, headers: Dict[str, str]):
         self.image = image
         self.content_type = content_type  # image/png or image/x-exr
-        self.afm_cache = headers.get("x-haze-afm-cache")  # "hit" or "miss"
+        self.afm_cache = headers.get("x-haze-afm-cache")  # "hit", "miss", or "none" (no map read)
         self.server_timing = headers.get("server-timing", "")
         self.volume = headers.get("x-haze-volume")
 
