@@ -213,11 +213,11 @@ std::uint64_t mapFaces(const std::vector<Light>& lights) {
 
 // The slices a slices map of a scene that gives no `coefficients` stores: at least one for
 // every 8 light steps, so that more light steps converge along the ray too, at most
-// kMaxCoefficients. Never below the preset's; the renderer lowers it where the scene's maps
+// kMaxSlices. Never below the preset's; the renderer lowers it where the scene's maps
 // would not fit one render's slice layers (Renderer::fitMaps).
 int slicesForSteps(const Quality& q) {
   if (q.map != MapKind::Slices) return q.coefficients;
-  int most = Limits::kMaxCoefficients;
+  int most = Limits::kMaxSlices;
   while (!validSliceCount(most)) most -= 4;
   int wanted = (q.lightSteps / 8 + 3) / 4 * 4;
   while (!validSliceCount(wanted)) wanted += 4;
@@ -241,7 +241,7 @@ Quality readQuality(const json& value, const std::vector<Light>& lights) {
   ObjectReader r(value, "quality");
   Quality q = qualityPreset(r.string("preset", "preview"), "quality.preset");
   q.mapSize = r.integer("map_size", q.mapSize, Limits::kMinMapSize, Limits::kMaxMapSize);
-  q.coefficients = r.integer("coefficients", q.coefficients, Limits::kMinCoefficients, Limits::kMaxCoefficients);
+  q.coefficients = r.integer("coefficients", q.coefficients, Limits::kMinCoefficients, Limits::kMaxSlices);
   if (q.coefficients % 4 != 0) bad("quality.coefficients", "must be a multiple of 4");
   q.lightSteps = r.integer("light_steps", q.lightSteps, 1, Limits::kMaxSteps);
   q.viewSteps = r.integer("view_steps", q.viewSteps, 1, Limits::kMaxSteps);
@@ -249,6 +249,9 @@ Quality readQuality(const json& value, const std::vector<Light>& lights) {
   std::vector<std::string> mapNames;
   for (MapKind kind : kMapKinds) mapNames.push_back(mapKindName(kind));
   q.map = *mapKindFromName(r.choice("map", mapKindName(q.map), mapNames));
+  if (q.map != MapKind::Slices && q.coefficients > Limits::kMaxCoefficients)
+    bad("quality.coefficients", "must be at most " + std::to_string(Limits::kMaxCoefficients) + " with the " +
+                                    mapKindName(q.map) + " map (" + std::to_string(Limits::kMaxSlices) + " with slices)");
   if (r.has("lod") && r.get("lod").is_string()) {
     if (r.get("lod") != "auto") bad("quality.lod", "must be \"auto\" or an integer in [0, " + std::to_string(Quality::kMaxLevel) + "]");
   } else {

@@ -18,7 +18,10 @@ struct Limits {
   static constexpr int kMaxImageSide = 8192;
   static constexpr long kMaxPixels = 4096L * 4096L;
   static constexpr int kMinMapSize = 16, kMaxMapSize = 2048;
-  static constexpr int kMinCoefficients = 4, kMaxCoefficients = 128;
+  // The values a map texel stores: up to kMaxSlices with the slices map, whose count follows
+  // the light steps (one slice every 8 of them at the most steps), kMaxCoefficients with the
+  // levels and DCT maps.
+  static constexpr int kMinCoefficients = 4, kMaxCoefficients = 128, kMaxSlices = 512;
   static constexpr int kMaxSteps = 4096;
   static constexpr int kMaxSamplesPerLookup = 8;
   static constexpr int kMaxLights = 8;

@@ -120,7 +120,8 @@ TEST(Scene, SlicesFollowTheLightStepsUnlessGiven) {
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 384})"), 48);
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 512})"), 68);  // 64 - 1 = 63 = 9 x 7
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024})"), 128);
-  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 4096})"), Limits::kMaxCoefficients);
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 2048})"), 256);  // past the levels' and DCT's 128
+  EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 4096})"), 508);  // 4096 / 8 = 512, but 511 = 73 x 7 segments
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024, "coefficients": 16})"), 16);
   EXPECT_EQ(slices(R"({"preset": "draft", "light_steps": 1024, "map": "levels"})"), qualityPreset("draft").coefficients);
   auto given = [](const std::string& quality) {
@@ -216,6 +217,10 @@ TEST(Scene, RefusalsNameTheField) {
             "solids[0].radius");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": "ultra"})"), "quality");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"coefficients": 10}})"), "quality.coefficients");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"coefficients": 516}})"), "quality.coefficients");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"coefficients": 132, "map": "dct"}})"), "quality.coefficients");
+  EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"coefficients": 132, "map": "levels"}})"), "quality.coefficients");
+  EXPECT_EQ(parseSceneText(R"({"volume": "a", "quality": {"coefficients": 256}})").quality.coefficients, 256);  // slices
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"map": "wavelets"}})"), "quality.map");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"view_steps": 100000}})"), "quality.view_steps");
   EXPECT_EQ(refusedField(R"({"volume": "a", "quality": {"samples_per_lookup": 0}})"), "quality.samples_per_lookup");
