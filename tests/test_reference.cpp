@@ -6,6 +6,7 @@
 // stiff medium, active tiles, the background and transparent output. Each method
 // is checked at `final`, in both volume layouts, and must come closer to the reference as its
 // steps grow. Random scenes (fixed seeds) then combine all of it at once.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <iostream>
@@ -363,6 +364,25 @@ INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
                            for (char& ch : name) ch = ch == '-' ? '_' : ch;
                            return name;
                          });
+
+// The slices follow the light steps past the levels' and the DCT's 128 (Limits::kMaxSlices).
+// On the point light deep in the dense cloud afm's error at `final` is its slice count's (faces
+// of 128 measure as those of 1024), and with slices capped at 128 it stalled past 1024 light
+// steps (0.20% at 1024 and at 2048, while dual went on); 256 slices at 2048 give 0.085%.
+TEST(LightSteps, AfmKeepsConvergingPastAThousand) {
+  const std::vector<Case> all = cases();
+  const Case& c = *std::find_if(all.begin(), all.end(), [](const Case& k) {
+    return std::string(k.name) == "point-light-deep-in-a-dense-cloud-seen-through-it";
+  });
+  const Image& reference = referenceOf(c);
+  std::vector<double> errors;
+  for (int lightSteps : {1024, 2048}) {
+    const Scene scene = sceneOf(c, R"({"preset": "final", "map_size": 128, "light_steps": )" + std::to_string(lightSteps) + "}");
+    errors.push_back(relativeRmse(renderFile(fileOf(c), scene), reference));
+  }
+  std::cout << "afm at 1024 / 2048 light steps: " << errors[0] << " / " << errors[1] << "\n";
+  EXPECT_LT(errors[1], 0.6 * errors[0]);
+}
 
 // A scene JSON point from a vector, and back.
 nlohmann::json jsonOf(const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
