@@ -73,8 +73,8 @@ struct Case {
   const char* file;  // under tests/data; empty: the procedural cloud
   std::string body;  // the scene's keys but volume, quality and output
   // Relative RMSE against the reference, for either method at `final`: about three times what
-  // the worse of them measures (docs/VALIDATION.md), and never below 0.1%, for a GPU's texture
-  // filtering, so that a change which loses accuracy fails.
+  // the worse of them measures (docs/VALIDATION.md), never below 0.1% (for a GPU's texture
+  // filtering) nor above 1%, so that a change which loses accuracy fails.
   double tolerance;
   bool transparent = false;
   double stepVoxels = 0.25;  // the reference's march step
