@@ -54,6 +54,7 @@ struct Perspective {
   int size = 0;              // texels a side of each face
   bool cube = false;
   bool cone = false;         // the frustum is the spot's cone
+  bool around = false;       // the light sits inside or around the box: its box map is a cube
 };
 
 Perspective fitPerspective(const Light& light, const GpuVolume& volume, const Quality& quality) {
@@ -73,6 +74,7 @@ Perspective fitPerspective(const Light& light, const GpuVolume& volume, const Qu
     }
     fit.cube = fit.cube || tanHalf > 2.5;
   }
+  fit.around = fit.cube;
   fit.size = fit.cube ? cubeFaceSize(quality) : quality.mapSize;
   fit.tanHalf = fit.cube ? 1.0 : withMargin(tanHalf, fit.size);
   if (fit.cube) fit.rotation = glm::dmat3(1.0);
@@ -82,7 +84,7 @@ Perspective fitPerspective(const Light& light, const GpuVolume& volume, const Qu
   int size = quality.mapSize;
   if (!quality.mapSizeGiven)
     size = std::clamp(int(std::ceil(fit.size * tanCone / fit.tanHalf)), Limits::kMinMapSize, fit.size);
-  return Perspective{frameAlong(glm::normalize(light.direction)), withMargin(tanCone, size), size, false, true};
+  return Perspective{frameAlong(glm::normalize(light.direction)), withMargin(tanCone, size), size, false, true, fit.around};
 }
 
 // Fits the light's map to the medium box and the finite solids.
@@ -340,22 +342,32 @@ void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   const MapKind kind = scene.quality.map;
   long faces = 0;
   std::uint64_t size = 0;  // the largest face: the camera pass stacks every light's faces at it
+  bool inside = false;     // a point or spot light inside or around the volume
   for (const Light& light : scene.lights) {
     if (light.dark()) continue;
     LightGpu g = lightBasics(light, volume);
     fitProjection(g, light, volume, scene);
     faces += long(g.params.y);
     size = std::max(size, std::uint64_t(g.map.y));
+    inside = inside || (light.type != LightType::Directional && fitPerspective(light, volume, scene.quality).around);
   }
+  const std::uint64_t solidBytes = scene.solids.empty() ? 0 : 4;
+  auto bytesAt = [&](int values) { return std::uint64_t(faces) * size * size * (mapTexelBytes(kind, values) + solidBytes); };
   GLint most = 0;
   glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
-  // Slices whose count the scene left to the renderer give way to the layers: as many as fit.
+  // Slices whose count the scene left to the renderer: with a light inside, the preset's count
+  // for it as far as the bytes allow; then as many as fit the layers.
   int& slices = scene.quality.coefficients;
-  if (kind == MapKind::Slices && !scene.quality.coefficientsGiven)
+  if (kind == MapKind::Slices && !scene.quality.coefficientsGiven) {
+    for (int more = inside ? insideSliceCount(scene.quality) : 0; more > slices; more -= 4)
+      if (bytesAt(more) <= Limits::kMaxMapBytes && validSliceCount(more)) {
+        slices = more;
+        break;
+      }
     while (slices > Limits::kMinCoefficients && (faces * slices > most || !validSliceCount(slices))) slices -= 4;
+  }
   const long total = faces * mapLayersPerFace(kind, scene.quality.coefficients);
-  const std::uint64_t texelBytes = mapTexelBytes(kind, scene.quality.coefficients) + (scene.solids.empty() ? 0 : 4);
-  const std::uint64_t bytes = std::uint64_t(faces) * size * size * texelBytes;
+  const std::uint64_t bytes = bytesAt(scene.quality.coefficients);
   if (bytes > Limits::kMaxMapBytes)
     throw Error(ErrorCode::InvalidScene, "quality.map_size",
                 "the light maps would take " + std::to_string(bytes >> 20) + " MiB, more than the " +

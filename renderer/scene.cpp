@@ -212,16 +212,16 @@ std::uint64_t mapFaces(const std::vector<Light>& lights) {
 }
 
 // The slices a slices map of a scene that gives no `coefficients` stores: at least one for
-// every 8 light steps, so that more light steps converge along the ray too, at most
-// kMaxSlices. Never below the preset's; the renderer lowers it where the scene's maps
-// would not fit one render's slice layers (Renderer::fitMaps).
-int slicesForSteps(const Quality& q) {
+// every `stepsPerSlice` light steps, so that more light steps converge along the ray too, at
+// most kMaxSlices, never below `least`. The renderer lowers it where the scene's maps would not
+// fit one render's slice layers (Renderer::fitMaps).
+int slicesForSteps(const Quality& q, int least, int stepsPerSlice) {
   if (q.map != MapKind::Slices) return q.coefficients;
   int most = Limits::kMaxSlices;
   while (!validSliceCount(most)) most -= 4;
-  int wanted = (q.lightSteps / 8 + 3) / 4 * 4;
+  int wanted = (q.lightSteps / stepsPerSlice + 3) / 4 * 4;
   while (!validSliceCount(wanted)) wanted += 4;
-  return std::max(q.coefficients, std::min(wanted, most));
+  return std::max(least, std::min(wanted, most));
 }
 
 // A map size for a scene that gives none: its texels no coarser than the view ray's spacing of
@@ -259,7 +259,7 @@ Quality readQuality(const json& value, const std::vector<Light>& lights) {
   }
   q.coefficientsGiven = r.has("coefficients");
   q.mapSizeGiven = r.has("map_size");
-  if (!q.coefficientsGiven) q.coefficients = slicesForSteps(q);
+  if (!q.coefficientsGiven) q.coefficients = slicesForSteps(q, q.coefficients, 8);
   if (!q.mapSizeGiven) q.mapSize = mapSizeForSteps(q, lights);
   r.finish();
   return q;
@@ -298,6 +298,8 @@ Output readOutput(const json& value) {
 
 int lookupsPerDiagonal(const Quality& q) { return (q.viewSteps + q.samplesPerLookup - 1) / q.samplesPerLookup; }
 
+int insideSliceCount(const Quality& q) { return slicesForSteps(q, std::max(q.coefficients, q.slicesInside), 4); }
+
 int cubeFaceSize(const Quality& q) {
   if (q.mapSizeGiven || q.cubeMapSize <= 0) return q.mapSize;
   return std::min(q.mapSize, std::max(q.cubeMapSize, lookupsPerDiagonal(q)));
@@ -306,9 +308,9 @@ int cubeFaceSize(const Quality& q) {
 // Chosen from the error-versus-time study (docs/ERROR_VS_TIME.md): the view steps dominate
 // the error, maps beyond 256 texels and light steps beyond 128 barely matter at preview.
 Quality qualityPreset(const std::string& name, const std::string& field) {
-  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2, 1, 64};
-  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4, 1, 256};
-  if (name == "final") return {"final", 512, 100, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1, 512};
+  if (name == "draft") return {"draft", 128, 24, 64, 64, MapKind::Slices, Quality::kAutoLevel, 2, 1, 64, 48};
+  if (name == "preview") return {"preview", 512, 56, 128, 192, MapKind::Slices, Quality::kAutoLevel, 4, 1, 256, 112};
+  if (name == "final") return {"final", 512, 100, 256, 384, MapKind::Slices, Quality::kAutoLevel, 8, 1, 512, 200};
   bad(field, "must be one of draft, preview, final (got '" + name + "')");
 }
 

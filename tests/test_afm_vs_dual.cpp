@@ -150,12 +150,16 @@ TEST(SamplesPerLookup, ConvergeToOneLookupASampleAsStepsGrow) {
 }
 
 // The sum of the images of `scene` with each of its lights alone (the background black; alpha,
-// which no light changes, the first one's).
+// which no light changes, the first one's), each at the slice count the scene's maps share
+// (a light inside the volume raises it for all: Renderer::fitMaps).
 Image sumOfEachLightAlone(const GpuVolume& gpu, const Scene& scene) {
   PassTimes times;
   Image sum;
+  Scene fitted = scene;
+  renderer().fitMaps(gpu, fitted);
+  fitted.quality.coefficientsGiven = true;
   for (const Light& light : scene.lights) {
-    Scene alone = scene;
+    Scene alone = fitted;
     alone.lights = {light};
     Image image = renderer().renderScene(gpu, alone, times);
     if (sum.rgba.empty()) sum = image;
@@ -215,10 +219,10 @@ TEST(Lights, IsotropicPointLightsNeedNoQuadrature) {
 }
 
 // All lights' slices share one 3D texture (GL_MAX_3D_TEXTURE_SIZE layers, 2048 on llvmpipe), a
-// point light inside the volume six faces of it. Eight of them at `final` (100 slices, 4800
-// layers) render with as many slices as fit, off the knots: on llvmpipe 2048 / 48 faces is 42,
-// so 40, a multiple of 4. A count named by the scene that does not fit is refused instead,
-// naming `lights`.
+// point light inside the volume six faces of it. Eight of them at `final` (200 slices for
+// lights inside, 9600 layers) render with as many slices as fit, off the knots: on llvmpipe
+// 2048 / 48 faces is 42, so 40, a multiple of 4. A count named by the scene that does not fit
+// is refused instead, naming `lights`.
 TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
   GpuVolume gpu = renderer().upload(volume);
@@ -235,9 +239,9 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   };
   GLint layers = 0;
   glGetIntegerv(GL_MAX_3D_TEXTURE_SIZE, &layers);
-  const int faces = 6 * Limits::kMaxLights, asked = qualityPreset("final").coefficients;
+  const int faces = 6 * Limits::kMaxLights, asked = qualityPreset("final").slicesInside;
   Scene fitted = scene(R"({"preset": "final", "map_size": 32})");
-  ASSERT_EQ(fitted.quality.coefficients, asked);
+  ASSERT_EQ(fitted.quality.coefficients, qualityPreset("final").coefficients);
   renderer().fitMaps(gpu, fitted);
   const int slices = fitted.quality.coefficients;
   EXPECT_LE(faces * slices, layers);
@@ -263,6 +267,53 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   } catch (const Error& e) {
     EXPECT_EQ(e.subject(), "lights") << e.what();
   }
+}
+
+// A point or spot light inside or around the volume is seen through the deep end of its map
+// rays, where a slice's error is largest, so a scene with one that leaves `coefficients` out
+// takes the preset's count for it (Quality::slicesInside) or one slice every 4 light steps
+// instead of 8 (insideSliceCount), its other lights' maps too (they share the camera pass's
+// stack); a sun alone, a light outside and a named count keep theirs, and fitting again
+// changes nothing. On the point light
+// deep in the dense cloud at `preview` that count measured 0.26% against 0.99% (test_reference's
+// case, 48x32).
+TEST(Slices, ALightInsideTakesThePresetsCountForIt) {
+  Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
+  GpuVolume gpu = renderer().upload(volume);
+  auto [lo, hi] = volume.worldBounds();
+  const glm::dvec3 centre = 0.5 * (lo + hi);
+  auto point = [](glm::dvec3 p) {
+    std::ostringstream out;
+    out << R"({"type": "point", "intensity": 30, "position": [)" << p.x << ", " << p.y << ", " << p.z << "]}";
+    return out.str();
+  };
+  const std::string inside = point(centre), outside = point(centre + glm::dvec3(0, 200, 0));
+  const std::string spot = R"({"type": "spot", "inner_deg": 10, "outer_deg": 20, "direction": [0, -1, 0], "position": [)" +
+                           std::to_string(centre.x) + ", " + std::to_string(centre.y) + ", " + std::to_string(centre.z) + "]}";
+  const std::string sun = R"({"type": "directional", "direction": [0.3, -1, 0.2]})";
+  auto fitted = [&](const std::string& lights, const std::string& quality) {
+    Scene scene = parseSceneText(R"({"volume": "t", "lights": [)" + lights + R"(], "quality": )" + quality + "}");
+    renderer().fitMaps(gpu, scene);
+    return scene.quality.coefficients;
+  };
+  for (const char* name : {"draft", "preview", "final"}) {
+    const Quality preset = qualityPreset(name);
+    const std::string quality = std::string("\"") + name + "\"";
+    ASSERT_GT(preset.slicesInside, preset.coefficients) << name;
+    EXPECT_TRUE(validSliceCount(preset.slicesInside)) << name;
+    EXPECT_EQ(fitted(sun, quality), preset.coefficients) << name;
+    EXPECT_EQ(fitted(outside, quality), preset.coefficients) << name;
+    EXPECT_EQ(fitted(inside, quality), preset.slicesInside) << name;
+    EXPECT_EQ(fitted(spot, quality), preset.slicesInside) << name << ": a spot's cone map from inside";
+    EXPECT_EQ(fitted(sun + ", " + inside, quality), preset.slicesInside) << name;
+  }
+  EXPECT_EQ(fitted(inside, R"({"preset": "preview", "coefficients": 56})"), 56);
+  EXPECT_EQ(fitted(sun, R"({"preset": "preview", "light_steps": 512})"), 68) << "one every 8 light steps, off the knots";
+  EXPECT_EQ(fitted(inside, R"({"preset": "preview", "light_steps": 512})"), 128) << "one every 4";
+  Scene twice = parseSceneText(R"({"volume": "t", "lights": [)" + inside + R"(], "quality": "final"})");
+  renderer().fitMaps(gpu, twice);
+  renderer().fitMaps(gpu, twice);
+  EXPECT_EQ(twice.quality.coefficients, qualityPreset("final").slicesInside);
 }
 
 // A cube map (a point or spot light inside or around the volume) of a scene that gives no

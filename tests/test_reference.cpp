@@ -169,7 +169,7 @@ std::vector<Case> cases() {
        R"("camera": {"position": [0.76, 1.37, 0.36], "look_at": [0.54, -0.37, 0.28], "up": [0, 1, 0], "fov_y_deg": 27},
           "lights": [{"type": "point", "position": [0.272, -0.2, 0.358], "color": [0.46, 0.53, 0.52], "intensity": 4.7}],
           "medium": {"density_scale": 16.4, "albedo": [0.59, 0.14, 0.8], "anisotropy": -0.41})",
-       0.008, false, 0.1},
+       0.003, false, 0.1},
       // The camera inside the cloud at density scale 11 with one sun (random seed 249), so dim
       // that the background seen through a view transmittance of 1e-4 outweighs the medium:
       // the early stop added it there, 4.2x the image in both methods. And every sample it
@@ -366,9 +366,12 @@ INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
                          });
 
 // The slices follow the light steps past the levels' and the DCT's 128 (Limits::kMaxSlices).
-// On the point light deep in the dense cloud afm's error at `final` is its slice count's (faces
-// of 128 measure as those of 1024), and with slices capped at 128 it stalled past 1024 light
-// steps (0.20% at 1024 and at 2048, while dual went on); 256 slices at 2048 give 0.085%.
+// On the point light deep in the dense cloud afm's error at 384 view steps is its slice count's
+// (faces of 128 measure as those of 1024), and with slices capped at 128 it stalled past 1024
+// light steps (0.20% at 1024 and at 2048, while dual went on). A light inside takes one slice
+// every 4 light steps (insideSliceCount): 128 at 512, and at 2048 as many as its cube map's
+// layers hold (340 on llvmpipe, 508 where more fit). From `preview`, whose count for a light
+// inside (112) stays below them.
 TEST(LightSteps, AfmKeepsConvergingPastAThousand) {
   const std::vector<Case> all = cases();
   const Case& c = *std::find_if(all.begin(), all.end(), [](const Case& k) {
@@ -376,12 +379,33 @@ TEST(LightSteps, AfmKeepsConvergingPastAThousand) {
   });
   const Image& reference = referenceOf(c);
   std::vector<double> errors;
-  for (int lightSteps : {1024, 2048}) {
-    const Scene scene = sceneOf(c, R"({"preset": "final", "map_size": 128, "light_steps": )" + std::to_string(lightSteps) + "}");
+  for (int lightSteps : {512, 2048}) {
+    const Scene scene =
+        sceneOf(c, R"({"preset": "preview", "view_steps": 384, "map_size": 128, "light_steps": )" + std::to_string(lightSteps) + "}");
     errors.push_back(relativeRmse(renderFile(fileOf(c), scene), reference));
   }
-  std::cout << "afm at 1024 / 2048 light steps: " << errors[0] << " / " << errors[1] << "\n";
+  std::cout << "afm at 512 / 2048 light steps: " << errors[0] << " / " << errors[1] << "\n";
   EXPECT_LT(errors[1], 0.6 * errors[0]);
+}
+
+// The same light seen through the deep end of its map rays at `preview`: a slice's error is
+// largest there, where the warp knots leave the widest segment (tau 3.6 to the cut at 8), so a
+// light inside the volume takes Quality::slicesInside, 112 instead of 56 (measured 0.26%
+// against 0.99%).
+TEST(Slices, ALightInsideIsSeenThroughItsDeepSlices) {
+  const std::vector<Case> all = cases();
+  const Case& c = *std::find_if(all.begin(), all.end(), [](const Case& k) {
+    return std::string(k.name) == "point-light-deep-in-a-dense-cloud-seen-through-it";
+  });
+  const Image& reference = referenceOf(c);
+  const Quality preview = qualityPreset("preview");
+  const double sunCount = relativeRmse(
+      renderFile(fileOf(c), sceneOf(c, R"({"preset": "preview", "coefficients": )" + std::to_string(preview.coefficients) + "}")),
+      reference);
+  const double insideCount = relativeRmse(renderFile(fileOf(c), sceneOf(c, R"("preview")")), reference);
+  std::cout << "afm at " << preview.coefficients << " / " << preview.slicesInside << " slices: " << sunCount << " / "
+            << insideCount << "\n";
+  EXPECT_LT(insideCount, 0.5 * sunCount);
 }
 
 // A scene JSON point from a vector, and back.
