@@ -273,23 +273,23 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
 // rays, where a slice's error is largest, so a scene with one that leaves `coefficients` out
 // takes the preset's count for it (Quality::slicesInside) or one slice every 4 light steps
 // instead of 8 (insideSliceCount), its other lights' maps too (they share the camera pass's
-// stack); a sun alone, a light outside and a named count keep theirs, and fitting again
-// changes nothing. On the point light
-// deep in the dense cloud at `preview` that count measured 0.26% against 0.99% (test_reference's
-// case, 48x32).
+// stack). A sun alone, a light outside, a light inside turned off and a named count keep
+// theirs, and fitting again changes nothing. On the point light deep in the dense cloud at
+// `preview` that count measured 0.26% against 0.99% (test_reference's case, 48x32).
 TEST(Slices, ALightInsideTakesThePresetsCountForIt) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
   GpuVolume gpu = renderer().upload(volume);
   auto [lo, hi] = volume.worldBounds();
   const glm::dvec3 centre = 0.5 * (lo + hi);
-  auto point = [](glm::dvec3 p) {
+  auto light = [](const std::string& keys, glm::dvec3 p) {
     std::ostringstream out;
-    out << R"({"type": "point", "intensity": 30, "position": [)" << p.x << ", " << p.y << ", " << p.z << "]}";
+    out << "{" << keys << R"(, "position": [)" << p.x << ", " << p.y << ", " << p.z << "]}";
     return out.str();
   };
-  const std::string inside = point(centre), outside = point(centre + glm::dvec3(0, 200, 0));
-  const std::string spot = R"({"type": "spot", "inner_deg": 10, "outer_deg": 20, "direction": [0, -1, 0], "position": [)" +
-                           std::to_string(centre.x) + ", " + std::to_string(centre.y) + ", " + std::to_string(centre.z) + "]}";
+  const std::string inside = light(R"("type": "point", "intensity": 30)", centre);
+  const std::string outside = light(R"("type": "point", "intensity": 30)", centre + glm::dvec3(0, 200, 0));
+  const std::string dark = light(R"("type": "point", "intensity": 0)", centre);
+  const std::string spot = light(R"("type": "spot", "inner_deg": 10, "outer_deg": 20, "direction": [0, -1, 0])", centre);
   const std::string sun = R"({"type": "directional", "direction": [0.3, -1, 0.2]})";
   auto fitted = [&](const std::string& lights, const std::string& quality) {
     Scene scene = parseSceneText(R"({"volume": "t", "lights": [)" + lights + R"(], "quality": )" + quality + "}");
@@ -306,6 +306,7 @@ TEST(Slices, ALightInsideTakesThePresetsCountForIt) {
     EXPECT_EQ(fitted(inside, quality), preset.slicesInside) << name;
     EXPECT_EQ(fitted(spot, quality), preset.slicesInside) << name << ": a spot's cone map from inside";
     EXPECT_EQ(fitted(sun + ", " + inside, quality), preset.slicesInside) << name;
+    EXPECT_EQ(fitted(sun + ", " + dark, quality), preset.coefficients) << name << ": a light turned off builds no map";
   }
   EXPECT_EQ(fitted(inside, R"({"preset": "preview", "coefficients": 56})"), 56);
   EXPECT_EQ(fitted(sun, R"({"preset": "preview", "light_steps": 512})"), 68) << "one every 8 light steps, off the knots";

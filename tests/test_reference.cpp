@@ -365,6 +365,11 @@ INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
                            return name;
                          });
 
+Case caseNamed(const std::string& name) {
+  const std::vector<Case> all = cases();
+  return *std::find_if(all.begin(), all.end(), [&](const Case& k) { return k.name == name; });
+}
+
 // The slices follow the light steps past the levels' and the DCT's 128 (Limits::kMaxSlices).
 // On the point light deep in the dense cloud afm's error at 384 view steps is its slice count's
 // (faces of 128 measure as those of 1024), and with slices capped at 128 it stalled past 1024
@@ -373,10 +378,7 @@ INSTANTIATE_TEST_SUITE_P(Spec, Reference, testing::ValuesIn(cases()),
 // layers hold (340 on llvmpipe, 508 where more fit). From `preview`, whose count for a light
 // inside (112) stays below them.
 TEST(LightSteps, AfmKeepsConvergingPastAThousand) {
-  const std::vector<Case> all = cases();
-  const Case& c = *std::find_if(all.begin(), all.end(), [](const Case& k) {
-    return std::string(k.name) == "point-light-deep-in-a-dense-cloud-seen-through-it";
-  });
+  const Case c = caseNamed("point-light-deep-in-a-dense-cloud-seen-through-it");
   const Image& reference = referenceOf(c);
   std::vector<double> errors;
   for (int lightSteps : {512, 2048}) {
@@ -393,10 +395,7 @@ TEST(LightSteps, AfmKeepsConvergingPastAThousand) {
 // light inside the volume takes Quality::slicesInside, 112 instead of 56 (measured 0.26%
 // against 0.99%).
 TEST(Slices, ALightInsideIsSeenThroughItsDeepSlices) {
-  const std::vector<Case> all = cases();
-  const Case& c = *std::find_if(all.begin(), all.end(), [](const Case& k) {
-    return std::string(k.name) == "point-light-deep-in-a-dense-cloud-seen-through-it";
-  });
+  const Case c = caseNamed("point-light-deep-in-a-dense-cloud-seen-through-it");
   const Image& reference = referenceOf(c);
   const Quality preview = qualityPreset("preview");
   const double sunCount = relativeRmse(
