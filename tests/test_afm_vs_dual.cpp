@@ -273,8 +273,8 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
 // rays, where a slice's error is largest, so a scene with one that leaves `coefficients` out
 // takes the preset's count for it (Quality::slicesInside) or one slice every 4 light steps
 // instead of 8 (insideSliceCount), its other lights' maps too (they share the camera pass's
-// stack). A sun alone, a light outside, a light inside turned off and a named count keep
-// theirs, and fitting again changes nothing. On the point light deep in the dense cloud at
+// stack), as far as the 4 GiB of map bytes allow. A sun alone, a light outside, a light inside
+// turned off and a named count keep theirs, and fitting again changes nothing. On the point light deep in the dense cloud at
 // `preview` that count measured 0.26% against 0.99% (test_reference's case, 48x32).
 TEST(Slices, ALightInsideTakesThePresetsCountForIt) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
@@ -311,6 +311,12 @@ TEST(Slices, ALightInsideTakesThePresetsCountForIt) {
   EXPECT_EQ(fitted(inside, R"({"preset": "preview", "coefficients": 56})"), 56);
   EXPECT_EQ(fitted(sun, R"({"preset": "preview", "light_steps": 512})"), 68) << "one every 8 light steps, off the knots";
   EXPECT_EQ(fitted(inside, R"({"preset": "preview", "light_steps": 512})"), 128) << "one every 4";
+  // Faces of 1500 fit 4 GiB at final's 100 slices but not at 200: as many as the bytes allow.
+  const int bounded = fitted(inside, R"({"preset": "final", "map_size": 1500})");
+  auto bytes = [](int slices) { return 6 * 1500ull * 1500ull * mapTexelBytes(MapKind::Slices, slices); };
+  EXPECT_GT(bounded, qualityPreset("final").coefficients);
+  EXPECT_LE(bytes(bounded), Limits::kMaxMapBytes);
+  EXPECT_GT(bytes(bounded + 4), Limits::kMaxMapBytes);
   Scene twice = parseSceneText(R"({"volume": "t", "lights": [)" + inside + R"(], "quality": "final"})");
   renderer().fitMaps(gpu, twice);
   renderer().fitMaps(gpu, twice);
