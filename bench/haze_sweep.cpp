@@ -61,6 +61,7 @@ std::vector<Config> configs() {
   auto vary = [&](Method method, const std::string& parameter, std::vector<int> values) {
     for (int v : values) {
       Quality q = base;
+      q.coefficientsGiven = true;  // measured as named: a light inside would raise a count left out
       if (parameter == "coefficients") q.coefficients = v;
       if (parameter == "light_steps") q.lightSteps = v;
       if (parameter == "view_steps") q.viewSteps = v;
