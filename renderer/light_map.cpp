@@ -337,12 +337,22 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
   map.bytes = std::uint64_t(size) * size * faces * mapTexelBytes(map.kind, map.coefficientCount);
 }
 
+namespace {
+// Whether world point `p` lies in the medium's box.
+bool inBox(const GpuVolume& volume, const glm::dvec3& p) {
+  const glm::dvec3 voxel(volume.voxelFromLocal * glm::dvec4(p - volume.originWorld, 1.0));
+  return glm::all(glm::greaterThanEqual(voxel, glm::dvec3(0))) && glm::all(glm::lessThanEqual(voxel, glm::dvec3(volume.dims - 1)));
+}
+}  // namespace
+
 void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   if (scene.method != Method::Afm) return;
   const MapKind kind = scene.quality.map;
   long faces = 0;
   std::uint64_t size = 0;  // the largest face: the camera pass stacks every light's faces at it
-  bool inside = false;     // a point or spot light inside or around the volume
+  // The camera inside the medium, or a point or spot light inside or around it: the view sees
+  // the deep end of the maps' rays close up.
+  bool inside = scene.camera && inBox(volume, scene.camera->position);
   for (const Light& light : scene.lights) {
     if (light.dark()) continue;
     LightGpu g = lightBasics(light, volume);
