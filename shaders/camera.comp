@@ -236,11 +236,11 @@ bool perspectiveMapCoord(int i, vec3 x, out vec3 uvFace, out float s) {
   return lights[i].params.y == 1.0 && (lights[i].lightFromLocal * vec4(x, 1.0)).z > 0.0;
 }
 
-// Visibility of light i through the solids. The shadow map answers where it is sure: the four
-// texels around x agree, each solid depth clearly beyond x (lit) or clearly before it
-// (shadowed). Elsewhere (a shadow's edge, a lit surface, the map's border, outside the map) an
-// exact ray is cast, so the map's texels never blur or shift a shadow.
-float lightVisibility(int i, vec3 x, vec3 lift) {
+// Light i's visibility through the solids at x in the medium (0 or 1). The shadow map answers
+// where it is sure: the four texels around x agree, each solid depth clearly beyond x (lit) or
+// clearly before it (shadowed). Elsewhere (a shadow's edge, a solid's surface, the map's border,
+// outside the map) an exact ray is cast, so the map's texels never blur or shift a shadow.
+float visibilityAt(int i, vec3 x) {
 #ifndef SOLIDS
   return 1.0;
 #else
@@ -256,15 +256,15 @@ float lightVisibility(int i, vec3 x, vec3 lift) {
       if (all(lessThan(depths, vec4(s - margin)))) return 0.0;
     }
   }
-  return castShadowRay(i, x + lift);
+  return castShadowRay(i, x);
 #endif
 }
 
 #else
 
-float lightVisibility(int i, vec3 x, vec3 lift) {
+float visibilityAt(int i, vec3 x) {
 #ifdef SOLIDS
-  return castShadowRay(i, x + lift);
+  return castShadowRay(i, x);
 #else
   return 1.0;
 #endif
@@ -272,11 +272,6 @@ float lightVisibility(int i, vec3 x, vec3 lift) {
 #endif
 
 #ifdef SOLIDS
-// Light i's visibility through the solids at x in the medium (0 or 1).
-float visibilityAt(int i, vec3 x) {
-  return lightVisibility(i, x, vec3(0.0));
-}
-
 // The lit share of the view step [s, s + dt] for light i, from its visibility at the step's
 // ends: where they differ a shadow's edge crosses the step. The first march takes half, and
 // adds the light it gathers there to the pixel's leftOut, since the share may be anything; the
@@ -902,11 +897,14 @@ void main() {
     // x off its surface by some 8 float roundings of its distances (so its own solid never
     // shadows it) and no more: a shadow ray lifted further would miss what grazes it (random
     // seed 10003: 1e-4 of the diagonal lit a pixel a sphere's silhouette shadows).
-    const vec3 lift = n * 1e-6 * (length(origin) + tSolid), above = x + lift;
-    // The medium's optical depth toward each light is marched, in afm too: a surface point
-    // needs it once a light, not once a step, and a map's four texels blend light rays that
-    // may pass on either side of a hard edge (the medium box's, seen edge-on from the light),
-    // which a surface shows at full contrast (docs/RENDERING.md, "Solids").
+    const vec3 above = x + n * 1e-6 * (length(origin) + tSolid);
+    // The solids' visibility and the medium's optical depth toward each light are cast and
+    // marched, in afm too: a surface point needs them once a light, not once a step. A map's
+    // four texels blend light rays that may pass on either side of a hard edge (the medium
+    // box's, seen edge-on from the light), and a surface grazed by the light has its own depth
+    // in some of the shadow map's texels and another solid's in the rest, all before it (random
+    // seed 67: a floor under a lamp beneath a box, black along a line); a surface shows either
+    // at full contrast (docs/RENDERING.md, "Solids").
     float tau[MAX_LIGHTS];
     for (int i = 0; i < LIGHT_COUNT; ++i) {
       vec3 toLight;
@@ -914,7 +912,7 @@ void main() {
       lit[i] = lightArrival(i, x, toLight, distance) * max(0.0, dot(n, toLight));
       tau[i] = 0.0;
       if (lit[i] == vec3(0.0)) continue;  // facing away, or outside a spot's cone
-      lit[i] *= lightVisibility(i, x, lift);
+      lit[i] *= castShadowRay(i, above);
       if (lit[i] == vec3(0.0)) continue;
       tau[i] = marchOpticalDepth(i, above);
     }

@@ -50,18 +50,6 @@ float sliceDepth(int k) {
   return mix(warp[segment], warp[segment + 1], (float(k) - start) / (knotSlice(segment + 1) - start));
 }
 
-// The optical depth at warp knot j: where tau / (1.25 + tau) reaches j / WARP_SEGMENTS of its
-// value at Kend. Shares of g = tau / (1 + tau), as until the twentieth session, left the last
-// segment tau 3.2 to 8 at the cut, too coarse where a dense medium is seen lit from inside it
-// (random seed 20024 on axes: a spot inside the cloud at density scale 3.8, afm 1.0% at
-// `final`, now 0.15%); 1.25 moves that knot to tau 3.6 and keeps the dense smoke's `preview`
-// within 0.02 of a point (docs/RENDERING.md, "The knots' shares").
-float warpKnotTau(int j) {
-  const float a = 1.25;
-  float tauLast = tauOfLevel(lastLevel), share = float(j) / float(WARP_SEGMENTS) * tauLast / (a + tauLast);
-  return a * share / (1.0 - share);
-}
-
 // Pass 1: where tau reaches the warp knots' levels; pass 2: tau at each slice. tau is linear
 // within the substep [start, start + subDt] (and flat over the empty ones skipped before it:
 // the clamp). Returns true when nothing is left to record.
@@ -69,7 +57,7 @@ bool record(int pass, float start, float subDt, float tauBefore, float dtau) {
   float end = start + subDt;
   if (pass == 1) {
     if (tauBefore + dtau >= nextTau)
-      for (; j < WARP_SEGMENTS && tauBefore + dtau >= nextTau; nextTau = warpKnotTau(++j))
+      for (; j < WARP_SEGMENTS && tauBefore + dtau >= nextTau; nextTau = warpKnotTau(++j, tauOfLevel(lastLevel)))
         warp[j] = start + (nextTau - tauBefore) / dtau * subDt;
     return j >= WARP_SEGMENTS;
   }
@@ -258,7 +246,7 @@ void main() {
 #ifdef SLICES
       warp[0] = kstart;
       warp[WARP_SEGMENTS] = kend;
-      nextTau = warpKnotTau(1);
+      nextTau = warpKnotTau(1, tauOfLevel(lastLevel));
 #else
       channels[0] = kstart / L.map.w;
       channels[1] = kend / L.map.w;

@@ -24,6 +24,19 @@ float knotSlice(int i) {
   return float(min(i, WARP_SEGMENTS) * (SLICES - 1)) / float(WARP_SEGMENTS);
 }
 
+// The optical depth at warp knot j of a ray whose tau reaches tauLast at Kend: where
+// tau / (1.25 + tau) reaches j / WARP_SEGMENTS of its value there. Shares of g = tau / (1 + tau),
+// as until the twentieth session, left the last segment tau 3.2 to 8 at the cut, too coarse
+// where a dense medium is seen lit from inside it (random seed 20024 on axes: a spot inside the
+// cloud at density scale 3.8, afm 1.0% at `final`, then 0.15%); 1.25 moves that knot to tau 3.6
+// and keeps the dense smoke's `preview` within 0.02 of a point (docs/RENDERING.md, "The knots'
+// shares").
+float warpKnotTau(int j, float tauLast) {
+  const float a = 1.25;
+  float share = float(j) / float(WARP_SEGMENTS) * tauLast / (a + tauLast);
+  return a * share / (1.0 - share);
+}
+
 // Where the slices texture holds position u in [0, 1] of the slices of (uv, face).
 vec3 sliceCoord(sampler3D slices, vec3 uvFace, float u) {
   return vec3(uvFace.xy, (uvFace.z * float(SLICES) + 0.5 + u * float(SLICES - 1)) / float(textureSize(slices, 0).z));
@@ -51,7 +64,7 @@ float slicesLookup(sampler3D slices, sampler2DArray knotMap, vec3 uvFace, float 
   u /= float(SLICES - 1);
   float g = min(textureLod(slices, sliceCoord(slices, uvFace, u), 0.0).r, 0.99), tau = tauOfLevel(g);
   if (u >= 1.0) {
-    float tauBefore = tauOfLevel(g * float(WARP_SEGMENTS - 1) / float(WARP_SEGMENTS));
+    float tauBefore = warpKnotTau(WARP_SEGMENTS - 1, tau);
     tail = vec3(cutShare(tau), (x - knots.w) * depthRange, (tau - tauBefore) / max((knots.w - knots.z) * depthRange, 1e-30));
   }
   return tau;

@@ -420,6 +420,32 @@ TEST(Slices, TheDeepEndOfTheMapRaysSeenCloseUp) {
   }
 }
 
+// A lamp just beneath a box, over a tilted floor: the light grazes the floor along the line
+// where the floor rises to the lamp's height, and there the shadow map's four texels around a
+// floor point hold the box's underside (0.002 above the lamp) or the floor itself nearer, all
+// before the point. The map took that for a shadow and left the line black: afm 18% off at
+// `draft`, 1.9% at `preview` (random seed 67). A solid's surface now casts its shadow rays
+// exactly, in afm too.
+TEST(Solids, AFloorGrazedByALampBeneathABoxIsLitAtEveryPreset) {
+  const Case c{"lamp-beneath-a-box", "",
+               R"("camera": {"position": [2.72, 2.64, 1.11], "look_at": [0.55, -0.05, -0.11], "up": [0, 1, 0], "fov_y_deg": 77},
+                  "lights": [{"type": "point", "position": [0.143, -0.441, 0.087], "color": [0.98, 0.84, 0.24], "intensity": 2.7}],
+                  "medium": {"density_scale": 0.33, "albedo": [0.04, 0.91, 0.33], "anisotropy": 0.41},
+                  "solids": [{"type": "plane", "point": [0, -0.485, 0], "normal": [0.205, 1, -0.109]},
+                             {"type": "box", "min": [-0.165, -0.439, -0.13], "max": [0.479, 0.063, 0.667]}])",
+               0.005};
+  const Image& reference = referenceOf(c);
+  for (const char* preset : {"draft", "preview", "final"}) {
+    Scene scene = sceneOf(c, std::string("\"") + preset + "\"");
+    for (Method method : {Method::Dual, Method::Afm}) {
+      scene.method = method;
+      const double error = relativeRmse(renderFile(fileOf(c), scene), reference);
+      std::cout << preset << ", " << methodName(method) << ": relative RMSE " << error << "\n";
+      EXPECT_LT(error, c.tolerance) << preset << ", " << methodName(method);
+    }
+  }
+}
+
 // A scene JSON point from a vector, and back.
 nlohmann::json jsonOf(const glm::dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z}); }
 glm::dvec3 pointOf(const nlohmann::json& v) { return glm::dvec3(v[0], v[1], v[2]); }
