@@ -257,6 +257,27 @@ TEST(Server, RendersPngAndExrWithTimingsAndTheAfmCache) {
   EXPECT_NE(metrics->body.find("haze_stored_volumes 1"), std::string::npos);
 }
 
+// A camera inside the volume's box sees the deep end of the map rays close up, so its render
+// takes more slices (the count for a light inside, docs/SCENE.md) and builds its maps again.
+// The count is in the maps' cache key: moving within the box, or back out, is a hit.
+TEST(Server, ACameraMovedIntoTheBoxBuildsMapsOfMoreSlices) {
+  Server server;
+  auto c = server.client();
+  ASSERT_EQ(upload(c, kTorus)->status, 201);
+  json scene = smallScene();
+  const json outside = {{"position", {-6, 2, 25}}, {"look_at", {-6, 0, 5}}};
+  scene["camera"] = outside;
+  EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "miss");
+  scene["camera"] = {{"position", {-6, 0.5, 4}}, {"look_at", {-2, 0, 5}}};
+  auto inside = render(c, scene);
+  ASSERT_EQ(inside->status, 200) << inside->body;
+  EXPECT_EQ(inside->get_header_value("X-Haze-AFM-Cache"), "miss") << "more slices";
+  scene["camera"]["position"] = {-5, 0.5, 6};
+  EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "hit") << "elsewhere inside";
+  scene["camera"] = outside;
+  EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "hit") << "back out";
+}
+
 // A light turned off builds no map (X-Haze-AFM-Cache: none, no light_map pass); turned on, it
 // builds one, and a second render reuses it.
 TEST(Server, ADarkLightBuildsNoMapUntilItIsTurnedOn) {
