@@ -3,9 +3,10 @@
 // (where it ends, or where tau reaches TAU_CUT; g = G there), in a 3D texture of 16-bit
 // slices, so that one trilinear fetch blends four texels and two slices at once. The slices
 // lie at equal steps of u, a piecewise-linear warp of depth through WARP_SEGMENTS + 1 knots
-// K_0 = Kstart < K_1 < ... < K_W = Kend, K_i where g reaches i G / W, at u = knotSlice(i) /
-// (SLICES - 1): every segment holds an equal share of the absorbed light and as many slices
-// as the others, within one, so steep parts of the ray get as many slices as soft ones,
+// K_0 = Kstart < K_1 < ... < K_W = Kend, K_i where tau / (1.25 + tau) reaches i / W of its
+// value at Kend (warpKnotTau), at u = knotSlice(i) / (SLICES - 1): every segment holds an
+// equal share of that measure of the absorbed light and as many slices as the others, within
+// one, so steep parts of the ray get as many slices as soft ones,
 // and blending neighbours at equal u moves a front sideways instead of smearing it. The knots
 // (depths over [0, the light's depth range]) are a 2D array beside it, four a layer,
 // KNOT_LAYERS a face. T never rises along a ray: each texel's slices grow with u, and so does
