@@ -365,9 +365,17 @@ vec3 pointLightStep(int i, vec3 dir, float s0, float s1) {
 #else
   float phi0 = atan(a);
 #ifdef HARD_SPOTS
-  float phiEnd = min(phi0 + dPhi, hardSpotArc[i].y);  // the step cut to the cone
-  phi0 = max(phi0, hardSpotArc[i].x);
-  dPhi = max(phiEnd - phi0, 0.0);
+  // The step cut to the cone. A step wholly inside keeps its dPhi: where the ray passes the
+  // light closely and the step lies far from it (a point light at the camera, d = sceneEpsilon),
+  // phi0 + dPhi rounds to phi0, and the difference took the light away (random seed 10072 on
+  // axes: a lamp at the camera and a hard spot, the lamp's light lost in the pixels whose rays
+  // pass it, 4% over the image in both methods).
+  const vec2 arc = hardSpotArc[i];
+  if (phi0 < arc.x || phi0 + dPhi > arc.y) {
+    float phiEnd = min(phi0 + dPhi, arc.y);
+    phi0 = max(phi0, arc.x);
+    dPhi = max(phiEnd - phi0, 0.0);
+  }
 #endif
   int parts = clamp(int(ceil(dPhi / angularPart)), 1, MAX_ANGULAR_PARTS);
   float part = dPhi / float(parts);

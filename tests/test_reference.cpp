@@ -665,8 +665,8 @@ class RandomSceneOnAxes : public testing::TestWithParam<int> {};
 TEST_P(RandomSceneOnAxes, BothMethodsAtFinalMatchTheReference) { expectRandomSceneMatches(GetParam(), true); }
 
 // 10003: a sphere's silhouette grazes a shadow ray; 20024: a spot lights the cloud around the camera
-// from inside it (docs/VALIDATION.md).
-INSTANTIATE_TEST_SUITE_P(Seeds, RandomSceneOnAxes, testing::Values(10001, 10002, 10003, 10004, 20024));
+// from inside it; 10072: a lamp at the camera beside a hard spot (docs/VALIDATION.md).
+INSTANTIATE_TEST_SUITE_P(Seeds, RandomSceneOnAxes, testing::Values(10001, 10002, 10003, 10004, 20024, 10072));
 
 // The random scenes placed on axes, the whole world moved off the origin and scaled: 40 times
 // larger, 3000 units off (a scene in centimetres far from its origin), and 500 times smaller,
