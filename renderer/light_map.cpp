@@ -365,8 +365,8 @@ void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   auto bytesAt = [&](int values) { return std::uint64_t(faces) * size * size * (mapTexelBytes(kind, values) + solidBytes); };
   GLint most = 0;
   glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
-  // Slices whose count the scene left to the renderer: with a light inside, the preset's count
-  // for it as far as the bytes allow; then as many as fit the layers.
+  // Slices whose count the scene left to the renderer: with a light or the camera inside, the
+  // preset's count for it as far as the bytes allow; then as many as fit the layers.
   int& slices = scene.quality.coefficients;
   if (kind == MapKind::Slices && !scene.quality.coefficientsGiven) {
     for (int more = inside ? insideSliceCount(scene.quality) : 0; more > slices; more -= 4)
