@@ -337,22 +337,15 @@ void Renderer::buildDct(const GpuVolume& volume, const Scene& scene, LightMap& m
   map.bytes = std::uint64_t(size) * size * faces * mapTexelBytes(map.kind, map.coefficientCount);
 }
 
-namespace {
-// Whether world point `p` lies in the medium's box.
-bool inBox(const GpuVolume& volume, const glm::dvec3& p) {
-  const glm::dvec3 voxel(volume.voxelFromLocal * glm::dvec4(p - volume.originWorld, 1.0));
-  return glm::all(glm::greaterThanEqual(voxel, glm::dvec3(0))) && glm::all(glm::lessThanEqual(voxel, glm::dvec3(volume.dims - 1)));
-}
-}  // namespace
-
 void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   if (scene.method != Method::Afm) return;
   const MapKind kind = scene.quality.map;
   long faces = 0;
   std::uint64_t size = 0;  // the largest face: the camera pass stacks every light's faces at it
-  // The camera inside the medium, or a point or spot light inside or around it: the view sees
-  // the deep end of the maps' rays close up.
-  bool inside = scene.camera && inBox(volume, scene.camera->position);
+  // A point or spot light inside or around the medium: the view sees the deep end of the maps'
+  // rays close up. Not the camera: a map is the same for every camera, so a change of camera is
+  // a cache hit (docs/API.md).
+  bool inside = false;
   for (const Light& light : scene.lights) {
     if (light.dark()) continue;
     LightGpu g = lightBasics(light, volume);
@@ -365,8 +358,8 @@ void Renderer::fitMaps(const GpuVolume& volume, Scene& scene) const {
   auto bytesAt = [&](int values) { return std::uint64_t(faces) * size * size * (mapTexelBytes(kind, values) + solidBytes); };
   GLint most = 0;
   glGetIntegerv(kind == MapKind::Slices ? GL_MAX_3D_TEXTURE_SIZE : GL_MAX_ARRAY_TEXTURE_LAYERS, &most);
-  // Slices whose count the scene left to the renderer: with a light or the camera inside, the
-  // preset's count for it as far as the bytes allow; then as many as fit the layers.
+  // Slices whose count the scene left to the renderer: with a light inside, the preset's count
+  // for it as far as the bytes allow; then as many as fit the layers.
   int& slices = scene.quality.coefficients;
   if (kind == MapKind::Slices && !scene.quality.coefficientsGiven) {
     for (int more = inside ? insideSliceCount(scene.quality) : 0; more > slices; more -= 4)

@@ -107,8 +107,7 @@ struct Quality {
   // cubeFaceSize. 0: mapSize.
   int cubeMapSize = 0;
   // The preset's slice count for a scene with a point or spot light inside or around the
-  // volume, or its camera inside the volume's box, if the scene leaves `coefficients` out
-  // (insideSliceCount). 0: coefficients.
+  // volume, if the scene leaves `coefficients` out (insideSliceCount). 0: coefficients.
   int slicesInside = 0;
   // The scene named `coefficients`: a count that does not fit one render is refused, not
   // lowered (Renderer::fitMaps).
@@ -127,10 +126,9 @@ int lookupsPerDiagonal(const Quality& q);
 // (docs/ERROR_VS_TIME.md, "Cube maps").
 int cubeFaceSize(const Quality& q);
 // The slices of a scene that leaves `coefficients` out and has a point or spot light inside or
-// around the volume, or its camera inside the volume's box (Renderer::fitMaps): the preset's
-// count for it or one every 4 light steps, twice the others'. Such a scene sees the deep end of
-// the map rays close up, where a slice's error is largest (docs/ERROR_VS_TIME.md, "Slices for a
-// light inside").
+// around the volume (Renderer::fitMaps): the preset's count for it or one every 4 light steps,
+// twice the others'. Such a light is seen through the deep end of its map rays, where a slice's
+// error is largest (docs/ERROR_VS_TIME.md, "Slices for a light inside").
 int insideSliceCount(const Quality& q);
 
 // Returns the preset's values; throws Error(InvalidScene) naming `field` for an unknown name.

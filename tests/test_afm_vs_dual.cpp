@@ -269,15 +269,15 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
   }
 }
 
-// A point or spot light inside or around the volume, or a camera inside its box, sees the
-// deep end of the map rays close up, where a slice's error is largest, so a scene with one
-// that leaves `coefficients` out takes the preset's count for it (Quality::slicesInside) or one
-// slice every 4 light steps instead of 8 (insideSliceCount), its other lights' maps too (they
-// share the camera pass's stack), as far as the 4 GiB of map bytes allow. A sun seen from
-// outside, a light outside, a light inside turned off and a named count keep theirs, and
-// fitting again changes nothing. On the point light deep in the dense cloud at `preview` that
+// A point or spot light inside or around the volume is seen through the deep end of its map
+// rays, where a slice's error is largest, so a scene with one that leaves `coefficients` out
+// takes the preset's count for it (Quality::slicesInside) or one slice every 4 light steps
+// instead of 8 (insideSliceCount), its other lights' maps too (they share the camera pass's
+// stack), as far as the 4 GiB of map bytes allow. A sun, a light outside, a light inside turned
+// off and a named count keep theirs, whether the camera is inside the box or not (a map is the
+// same for every camera: a change of camera is a cache hit), and fitting again changes nothing. On the point light deep in the dense cloud at `preview` that
 // count measured 0.26% against 0.99% (test_reference's case, 48x32).
-TEST(Slices, ALightOrTheCameraInsideTakesThePresetsCountForIt) {
+TEST(Slices, ALightInsideTakesThePresetsCountForIt) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
   GpuVolume gpu = renderer().upload(volume);
   auto [lo, hi] = volume.worldBounds();
@@ -292,14 +292,10 @@ TEST(Slices, ALightOrTheCameraInsideTakesThePresetsCountForIt) {
   const std::string dark = light(R"("type": "point", "intensity": 0)", centre);
   const std::string spot = light(R"("type": "spot", "inner_deg": 10, "outer_deg": 20, "direction": [0, -1, 0])", centre);
   const std::string sun = R"({"type": "directional", "direction": [0.3, -1, 0.2]})";
-  auto camera = [](glm::dvec3 p, glm::dvec3 at) {
-    std::ostringstream out;
-    out << R"("camera": {"position": [)" << p.x << ", " << p.y << ", " << p.z << R"(], "look_at": [)" << at.x << ", " << at.y
-        << ", " << at.z << R"(]}, )";
-    return out.str();
-  };
-  const std::string cameraInside = camera(centre, centre + glm::dvec3(1, 0, 0));
-  const std::string cameraOutside = camera(centre + glm::dvec3(0, 0, 2 * (hi.z - lo.z)), centre);
+  std::ostringstream cameraAtCentre;
+  cameraAtCentre << R"("camera": {"position": [)" << centre.x << ", " << centre.y << ", " << centre.z << R"(], "look_at": [)"
+                 << centre.x + 1 << ", " << centre.y << ", " << centre.z << R"(]}, )";
+  const std::string cameraInside = cameraAtCentre.str();
   auto fitted = [&](const std::string& lights, const std::string& quality, const std::string& view = "") {
     Scene scene = parseSceneText(R"({"volume": "t", )" + view + R"("lights": [)" + lights + R"(], "quality": )" + quality + "}");
     renderer().fitMaps(gpu, scene);
@@ -316,8 +312,8 @@ TEST(Slices, ALightOrTheCameraInsideTakesThePresetsCountForIt) {
     EXPECT_EQ(fitted(spot, quality), preset.slicesInside) << name << ": a spot's cone map from inside";
     EXPECT_EQ(fitted(sun + ", " + inside, quality), preset.slicesInside) << name;
     EXPECT_EQ(fitted(sun + ", " + dark, quality), preset.coefficients) << name << ": a light turned off builds no map";
-    EXPECT_EQ(fitted(sun, quality, cameraInside), preset.slicesInside) << name << ": the camera inside sees as a light inside";
-    EXPECT_EQ(fitted(sun, quality, cameraOutside), preset.coefficients) << name;
+    EXPECT_EQ(fitted(sun, quality, cameraInside), preset.coefficients) << name << ": the camera changes no map";
+    EXPECT_EQ(fitted(inside, quality, cameraInside), preset.slicesInside) << name;
   }
   EXPECT_EQ(fitted(inside, R"({"preset": "preview", "coefficients": 56})"), 56);
   EXPECT_EQ(fitted(sun, R"({"preset": "preview", "light_steps": 512})"), 68) << "one every 8 light steps, off the knots";

@@ -183,14 +183,14 @@ std::vector<Case> cases() {
        0.005, false, 0.04},
       // The camera inside the cloud at density scale 5.6 under one sun (random seed 11, seen at
       // `preview`): close up it sees light that crossed the cloud, the deep end of the map rays,
-      // where 56 slices measured 0.33% at `preview` (dual 0.033%), so it takes the count for a
-      // light inside (Slices.TheDeepEndOfTheMapRaysSeenCloseUp).
+      // where 56 slices measured 0.33% at `preview` (dual 0.033%) and 112 0.099%
+      // (Slices.TheDeepEndOfTheMapRaysSeenCloseUp).
       {"camera-inside-a-cloud-under-a-sun", "",
        R"("camera": {"position": [0.14, -0.027, -0.024], "look_at": [0.496, 0.038, -0.065], "up": [0, 1, 0], "fov_y_deg": 22},
           "lights": [{"type": "directional", "direction": [-1.29, -1.23, -1.09], "color": [0.41, 0.8, 0.24], "intensity": 4.9}],
           "medium": {"density_scale": 5.6, "albedo": [0.79, 0.32, 0.99], "anisotropy": -0.51},
           "background": [0.15, 0.1, 0.29])",
-       0.001, false, 0.1},
+       0.003, false, 0.1},
       // A spot of 4 degrees from outside the cloud: its map is a frustum around its cone.
       {"narrow-spot-from-outside", "",
        kCloudCamera + R"("lights": [{"type": "spot", "position": [1.4, 1.6, -0.6], "direction": [-1.1, -1.8, 0.7], "inner_deg": 2.5,
@@ -402,21 +402,25 @@ TEST(LightSteps, AfmKeepsConvergingPastAThousand) {
 
 // A light inside the volume, or the camera inside it, sees the deep end of the map rays close
 // up at `preview`: a slice's error is largest there, where the warp knots leave the widest
-// segment (tau 3.6 to the cut at 8), so such a scene takes Quality::slicesInside, 112 slices
-// instead of 56 (the point light deep in the cloud measured 0.26% against 0.99%, the camera
-// inside the cloud under a sun 0.099% against 0.33%).
+// segment (tau 3.6 to the cut at 8), and twice the slices at least halve it. A light inside
+// takes Quality::slicesInside by itself, 112 instead of 56 (the point light deep in the cloud
+// measured 0.26% against 0.99%). A camera inside under a sun keeps 56, since a map is the same
+// for every camera (a change of camera is a cache hit), and converges as a scene names more
+// (0.099% at 112 against 0.33%).
 TEST(Slices, TheDeepEndOfTheMapRaysSeenCloseUp) {
-  for (const char* name : {"point-light-deep-in-a-dense-cloud-seen-through-it", "camera-inside-a-cloud-under-a-sun"}) {
+  const Quality preview = qualityPreset("preview");
+  auto named = [](int slices) { return R"({"preset": "preview", "coefficients": )" + std::to_string(slices) + "}"; };
+  const std::pair<const char*, std::string> cases[] = {
+      {"point-light-deep-in-a-dense-cloud-seen-through-it", R"("preview")"},
+      {"camera-inside-a-cloud-under-a-sun", named(preview.slicesInside)}};
+  for (const auto& [name, more] : cases) {
     const Case c = caseNamed(name);
     const Image& reference = referenceOf(c);
-    const Quality preview = qualityPreset("preview");
-    const double outsideCount = relativeRmse(
-        renderFile(fileOf(c), sceneOf(c, R"({"preset": "preview", "coefficients": )" + std::to_string(preview.coefficients) + "}")),
-        reference);
-    const double insideCount = relativeRmse(renderFile(fileOf(c), sceneOf(c, R"("preview")")), reference);
-    std::cout << name << ", afm at " << preview.coefficients << " / " << preview.slicesInside << " slices: " << outsideCount
-              << " / " << insideCount << "\n";
-    EXPECT_LT(insideCount, 0.5 * outsideCount) << name;
+    const double fewer = relativeRmse(renderFile(fileOf(c), sceneOf(c, named(preview.coefficients))), reference);
+    const double twice = relativeRmse(renderFile(fileOf(c), sceneOf(c, more)), reference);
+    std::cout << name << ", afm at " << preview.coefficients << " / " << preview.slicesInside << " slices: " << fewer << " / "
+              << twice << "\n";
+    EXPECT_LT(twice, 0.5 * fewer) << name;
   }
 }
 

@@ -257,10 +257,9 @@ TEST(Server, RendersPngAndExrWithTimingsAndTheAfmCache) {
   EXPECT_NE(metrics->body.find("haze_stored_volumes 1"), std::string::npos);
 }
 
-// A camera inside the volume's box sees the deep end of the map rays close up, so its render
-// takes more slices (the count for a light inside, docs/SCENE.md) and builds its maps again.
-// The count is in the maps' cache key: moving within the box, or back out, is a hit.
-TEST(Server, ACameraMovedIntoTheBoxBuildsMapsOfMoreSlices) {
+// A light map is the same for every camera, so a camera moved into the volume's box, within
+// it or back out is a cache hit, as any change of camera is (docs/API.md).
+TEST(Server, ACameraMovedIntoTheBoxIsAHit) {
   Server server;
   auto c = server.client();
   ASSERT_EQ(upload(c, kTorus)->status, 201);
@@ -271,7 +270,7 @@ TEST(Server, ACameraMovedIntoTheBoxBuildsMapsOfMoreSlices) {
   scene["camera"] = {{"position", {-6, 0.5, 4}}, {"look_at", {-2, 0, 5}}};
   auto inside = render(c, scene);
   ASSERT_EQ(inside->status, 200) << inside->body;
-  EXPECT_EQ(inside->get_header_value("X-Haze-AFM-Cache"), "miss") << "more slices";
+  EXPECT_EQ(inside->get_header_value("X-Haze-AFM-Cache"), "hit") << "into the box";
   scene["camera"]["position"] = {-5, 0.5, 6};
   EXPECT_EQ(render(c, scene)->get_header_value("X-Haze-AFM-Cache"), "hit") << "elsewhere inside";
   scene["camera"] = outside;
