@@ -69,6 +69,14 @@ vec3 emissionAt(vec3 v) {
   float t2 = kelvin * kelvin;
   return emissionScale.x * BLACKBODY_SCALE * t2 * t2 * colour;
 }
+
+// Where a sub-step of optical depth x reads its emission, as a fraction of the sub-step from
+// its start: the mean of the view transmittance's weight e^-(x u) over u in [0, 1], so that the
+// sub-step is exact for j linear along it at constant sigma. It is the midpoint where the
+// medium is thin (x -> 0) and 1 / x where it is dense: a dense medium is seen by its first
+// optical depth, and the midpoint read random scene 219 (a camera inside the cloud at density
+// scale 28) 6.6% off at `preview` (docs/RENDERING.md, the emission paragraph).
+float emissionPoint(float x) { return x > 1e-3 ? 1.0 / x - 1.0 / (exp(x) - 1.0) : 0.5; }
 #endif
 
 const float TAU_MAX = 80.0;  // optical depths are clamped here: e^-80 is 0 for any output
@@ -862,9 +870,11 @@ void main() {
       }
       radiance += viewT * albedo * inScatter;
 #ifdef EMISSION
-      // Emission over the sub-step, exact for constant sigma and j: Tv j (1 - e^-sigma h) / sigma.
+      // Emission over the sub-step, exact for constant sigma and j linear along it:
+      // Tv j (1 - e^-sigma h) / sigma, j read where the sub-step's view transmittance weighs.
       if (!skip)
-        radiance += viewT * emissionAt(first + float(j) * subStep) * (sigma[j] > 0.0 ? oneMinusExp(sigma[j] * h) / sigma[j] : h);
+        radiance += viewT * emissionAt(first + (float(j) + emissionPoint(sigma[j] * h) - 0.5) * subStep) *
+                    (sigma[j] > 0.0 ? oneMinusExp(sigma[j] * h) / sigma[j] : h);
 #endif
       viewT *= viewStepT;
     }

@@ -444,6 +444,49 @@ TEST(Analytic, HomogeneousEmissionSeenThroughTheMedium) {
   }
 }
 
+// Emission rising linearly from a camera inside a dense homogeneous cube, no lights: with sigma
+// constant and j(t) = j0 + j1 t along the ray, L = (j0 + j1 / sigma) / sigma (the far face, at
+// optical depth 55, adds nothing). At `preview` a view step has optical depth about 1 there, and
+// reading j at each step's midpoint measured 3.5% off (0.90% at `final`); read where the step's
+// view transmittance weighs (shaders/camera.comp, emissionPoint), a step is exact for linear j.
+// Both methods.
+TEST(Analytic, EmissionRisingInADenseMediumSeenFromInside) {
+  const int n = 32;
+  const double h = 1.0 / 32, sigma = 110;
+  GridSpec density, heat;
+  density.max = heat.max = glm::ivec3(n - 1);
+  density.worldFromIndex = heat.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
+  heat.name = "heat";
+  heat.value = [](glm::ivec3 i) { return float(std::max(0, i.x - 15)); };  // linear in x from index 15 on
+  const auto file = writeVdb("emission-ramp.vdb", {density, heat});
+  const double centre = 0.5 - 0.5 * h;  // index 15.5: e = 0.5 there, rising 1 / h per unit
+  const double j0 = 3 * 0.5, j1 = 3 / h, expected = (j0 + j1 / sigma) / sigma;
+  for (const char* preset : {"preview", "final"})
+    for (Method method : {Method::Afm, Method::Dual}) {
+      Scene scene;
+      scene.method = method;
+      scene.lights.clear();
+      scene.densityScale = sigma;
+      Emission emission;
+      emission.grid = "heat";
+      emission.color = {1, 1, 1};
+      emission.intensity = 3;
+      scene.emission = emission;
+      Camera camera;
+      camera.position = glm::dvec3(centre);
+      camera.forward = {1, 0, 0};
+      camera.fovYDeg = 1;
+      scene.camera = camera;
+      scene.quality = qualityPreset(preset);
+      scene.output.width = scene.output.height = 3;
+      const Image image = renderFile(file, scene);
+      const double error = std::abs(image.at(1, 1, 0) - expected) / expected;
+      std::cout << preset << ", " << methodName(method) << ": the centre pixel " << image.at(1, 1, 0) << " against "
+                << expected << " (" << error << ")\n";
+      EXPECT_LT(error, 0.005) << preset << ", " << methodName(method);
+    }
+}
+
 }  // namespace
 }  // namespace haze::test
 
