@@ -275,8 +275,9 @@ TEST(Lights, SlicesLeftToThePresetFitEightCubeMaps) {
 // instead of 8 (insideSliceCount), its other lights' maps too (they share the camera pass's
 // stack), as far as the 4 GiB of map bytes allow. A sun, a light outside, a light inside turned
 // off and a named count keep theirs, whether the camera is inside the box or not (a map is the
-// same for every camera: a change of camera is a cache hit), and fitting again changes nothing. On the point light deep in the dense cloud at `preview` that
-// count measured 0.26% against 0.99% (test_reference's case, 48x32).
+// same for every camera: a change of camera is a cache hit), and fitting again changes nothing.
+// On the point light deep in the dense cloud at `preview` that count measured 0.26% against
+// 0.99% (test_reference's case, 48x32).
 TEST(Slices, ALightInsideTakesThePresetsCountForIt) {
   Volume volume = loadVolume(dataDir() / "Autodesk_arnold-usd_torus01.vdb");
   GpuVolume gpu = renderer().upload(volume);
