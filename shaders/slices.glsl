@@ -3,7 +3,7 @@
 // (where it ends, or where tau reaches TAU_CUT; g = G there), in a 3D texture of 16-bit
 // slices, so that one trilinear fetch blends four texels and two slices at once. The slices
 // lie at equal steps of u, a piecewise-linear warp of depth through WARP_SEGMENTS + 1 knots
-// K_0 = Kstart < K_1 < ... < K_W = Kend, K_i where tau / (1.25 + tau) reaches i / W of its
+// K_0 = Kstart < K_1 < ... < K_W = Kend, K_i where tau / (1.5 + tau) reaches i / W of its
 // value at Kend (warpKnotTau), at u = knotSlice(i) / (SLICES - 1): every segment holds an
 // equal share of that measure of the absorbed light and as many slices as the others, within
 // one, so steep parts of the ray get as many slices as soft ones,
@@ -26,14 +26,15 @@ float knotSlice(int i) {
 }
 
 // The optical depth at warp knot j of a ray whose tau reaches tauLast at Kend: where
-// tau / (1.25 + tau) reaches j / WARP_SEGMENTS of its value there. Shares of g = tau / (1 + tau),
+// tau / (1.5 + tau) reaches j / WARP_SEGMENTS of its value there. Shares of g = tau / (1 + tau),
 // as until the twentieth session, left the last segment tau 3.2 to 8 at the cut, too coarse
 // where a dense medium is seen lit from inside it (random seed 20024 on axes: a spot inside the
-// cloud at density scale 3.8, afm 1.0% at `final`, then 0.15%); 1.25 moves that knot to tau 3.6
-// and keeps the dense smoke's `preview` within 0.02 of a point (docs/RENDERING.md, "The knots'
-// shares").
+// cloud at density scale 3.8, afm 1.0% at `final`, then 0.15% at 1.25). 1.5 (twenty-sixth
+// session) moves that knot to tau 3.9: a camera inside a dense cloud under a sun, which sees
+// that stretch close up, measured 1.45% at `preview` with 1.25 and 0.29% with 1.5, while the
+// dense smoke's `preview` moved 0.01 of a point (docs/RENDERING.md, "The knots' shares").
 float warpKnotTau(int j, float tauLast) {
-  const float a = 1.25;
+  const float a = 1.5;
   float share = float(j) / float(WARP_SEGMENTS) * tauLast / (a + tauLast);
   return a * share / (1.0 - share);
 }

@@ -183,14 +183,15 @@ std::vector<Case> cases() {
        0.005, false, 0.04},
       // The camera inside the cloud at density scale 5.6 under one sun (random seed 11, seen at
       // `preview`): close up it sees light that crossed the cloud, the deep end of the map rays,
-      // where 56 slices measured 0.33% at `preview` (dual 0.033%) and 112 0.099%
-      // (Slices.TheDeepEndOfTheMapRaysSeenCloseUp).
+      // where 56 slices measured 0.11% at `preview` (dual 0.033%) and 112 0.047%
+      // (Slices.TheDeepEndOfTheMapRaysSeenCloseUp; 0.33% and 0.099% with the knots at shares of
+      // tau / (1.25 + tau), until the twenty-sixth session).
       {"camera-inside-a-cloud-under-a-sun", "",
        R"("camera": {"position": [0.14, -0.027, -0.024], "look_at": [0.496, 0.038, -0.065], "up": [0, 1, 0], "fov_y_deg": 22},
           "lights": [{"type": "directional", "direction": [-1.29, -1.23, -1.09], "color": [0.41, 0.8, 0.24], "intensity": 4.9}],
           "medium": {"density_scale": 5.6, "albedo": [0.79, 0.32, 0.99], "anisotropy": -0.51},
           "background": [0.15, 0.1, 0.29])",
-       0.003, false, 0.1},
+       0.0015, false, 0.1},
       // A spot of 4 degrees from outside the cloud: its map is a frustum around its cone.
       {"narrow-spot-from-outside", "",
        kCloudCamera + R"("lights": [{"type": "spot", "position": [1.4, 1.6, -0.6], "direction": [-1.1, -1.8, 0.7], "inner_deg": 2.5,
@@ -404,9 +405,9 @@ TEST(LightSteps, AfmKeepsConvergingPastAThousand) {
 // up at `preview`: a slice's error is largest there, where the warp knots leave the widest
 // segment (tau 3.6 to the cut at 8), and twice the slices at least halve it. A light inside
 // takes Quality::slicesInside by itself, 112 instead of 56 (the point light deep in the cloud
-// measured 0.26% against 0.99%). A camera inside under a sun keeps 56, since a map is the same
+// measured 0.26% against 0.95%). A camera inside under a sun keeps 56, since a map is the same
 // for every camera (a change of camera is a cache hit), and converges as a scene names more
-// (0.099% at 112 against 0.33%).
+// (0.047% at 112 against 0.11%).
 TEST(Slices, TheDeepEndOfTheMapRaysSeenCloseUp) {
   const Quality preview = qualityPreset("preview");
   auto named = [](int slices) { return R"({"preset": "preview", "coefficients": )" + std::to_string(slices) + "}"; };
