@@ -32,7 +32,7 @@ float knotSlice(int i) {
 // cloud at density scale 3.8, afm 1.0% at `final`, then 0.15% at 1.25). 1.5 (twenty-sixth
 // session) moves that knot to tau 3.9: a camera inside a dense cloud under a sun, which sees
 // that stretch close up, measured 1.45% at `preview` with 1.25 and 0.29% with 1.5, while the
-// dense smoke's `preview` moved 0.01 of a point (docs/RENDERING.md, "The knots' shares").
+// presets sweep moved 0.04 of a point at most (docs/RENDERING.md, "The knots' shares").
 float warpKnotTau(int j, float tauLast) {
   const float a = 1.5;
   float share = float(j) / float(WARP_SEGMENTS) * tauLast / (a + tauLast);

@@ -403,7 +403,7 @@ TEST(LightSteps, AfmKeepsConvergingPastAThousand) {
 
 // A light inside the volume, or the camera inside it, sees the deep end of the map rays close
 // up at `preview`: a slice's error is largest there, where the warp knots leave the widest
-// segment (tau 3.6 to the cut at 8), and twice the slices at least halve it. A light inside
+// segment (tau 3.9 to the cut at 8), and twice the slices at least halve it. A light inside
 // takes Quality::slicesInside by itself, 112 instead of 56 (the point light deep in the cloud
 // measured 0.26% against 0.95%). A camera inside under a sun keeps 56, since a map is the same
 // for every camera (a change of camera is a cache hit), and converges as a scene names more
