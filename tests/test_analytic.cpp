@@ -399,46 +399,61 @@ TEST(Analytic, AShadowsEdgeAcrossAViewStepTakesItsLitShare) {
 namespace haze::test {
 namespace {
 
+// The grids of an emitting cube: n^3 voxels of density 1 and voxel size h, and a `heat` grid of
+// `value` on the same lattice.
+std::vector<GridSpec> emittingCube(int n, double h, std::function<float(glm::ivec3)> value) {
+  GridSpec density, heat;
+  density.max = heat.max = glm::ivec3(n - 1);
+  density.worldFromIndex = heat.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
+  heat.name = "heat";
+  heat.value = std::move(value);
+  return {density, heat};
+}
+
+// Emission alone (no lights) at density scale `sigma`, the `heat` grid at intensity 3 in
+// `colour`, seen through a 1-degree camera at `position` looking along `forward`.
+Scene emissionOnly(Method method, double sigma, glm::dvec3 colour, glm::dvec3 position, glm::dvec3 forward,
+                   const char* preset, int pixels) {
+  Scene scene;
+  scene.method = method;
+  scene.lights.clear();
+  scene.densityScale = sigma;
+  Emission emission;
+  emission.grid = "heat";
+  emission.color = colour;
+  emission.intensity = 3;
+  scene.emission = emission;
+  Camera camera;
+  camera.position = position;
+  camera.forward = forward;
+  camera.fovYDeg = 1;
+  scene.camera = camera;
+  scene.quality = qualityPreset(preset);
+  scene.output.width = scene.output.height = pixels;
+  return scene;
+}
+
 // SPEC §1's emission in a homogeneous cube seen along an axis, no lights: with j and sigma
 // constant along the ray, L = j (1 - e^{-sigma L}) / sigma, and j L where sigma = 0 (an
 // emitting grid where the density grid is empty still shows). Both methods.
 TEST(Analytic, HomogeneousEmissionSeenThroughTheMedium) {
   const int n = 32;
   const double h = 1.0 / 32;
-  GridSpec density, heat;
-  density.max = heat.max = glm::ivec3(n - 1);
-  density.worldFromIndex = heat.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
-  heat.name = "heat";
-  heat.value = [](glm::ivec3) { return 2.0f; };
-  GridSpec none = density;
-  none.value = [](glm::ivec3) { return 0.0f; };
-  const auto file = writeVdb("emitting-cube.vdb", {density, heat});
-  const auto onlyHeat = writeVdb("emitting-only.vdb", {none, heat});
+  std::vector<GridSpec> grids = emittingCube(n, h, [](glm::ivec3) { return 2.0f; });
+  const auto file = writeVdb("emitting-cube.vdb", grids);
+  grids[0].value = [](glm::ivec3) { return 0.0f; };
+  const auto onlyHeat = writeVdb("emitting-only.vdb", grids);
+  const glm::dvec3 colour(1, 0.5, 0.25);
   for (double sigma : {0.0, 1.5}) {
     for (Method method : {Method::Afm, Method::Dual}) {
-      Scene scene;
-      scene.method = method;
-      scene.lights.clear();
-      scene.densityScale = sigma;
-      Emission emission;
-      emission.grid = "heat";
-      emission.color = {1, 0.5, 0.25};
-      emission.intensity = 3;
-      scene.emission = emission;
-      Camera camera;
-      camera.position = {0.5 - 0.5 * h, 0.5 - 0.5 * h, 4.0};
-      camera.forward = {0, 0, -1};
-      camera.fovYDeg = 1;
-      scene.camera = camera;
-      scene.quality = qualityPreset("final");
-      scene.output.width = scene.output.height = 5;
+      const Scene scene = emissionOnly(method, sigma, colour, {0.5 - 0.5 * h, 0.5 - 0.5 * h, 4.0}, {0, 0, -1}, "final", 5);
       Image image = renderFile(sigma > 0 ? file : onlyHeat, scene);
       // Path length n h: the (n - 1) h voxel-centre box plus the two half-voxel ramps, where
       // emission and density ramp together (so sigma L and j L both see n h).
       double length = n * h, j = 3 * 2.0;
       double expected = sigma > 0 ? j * (1 - std::exp(-sigma * length)) / sigma : j * length;
       for (int c = 0; c < 3; ++c)
-        EXPECT_NEAR(image.at(2, 2, c), expected * emission.color[c], 2e-3 * expected)
+        EXPECT_NEAR(image.at(2, 2, c), expected * colour[c], 2e-3 * expected)
             << methodName(method) << ", sigma " << sigma << ", channel " << c;
     }
   }
@@ -453,33 +468,13 @@ TEST(Analytic, HomogeneousEmissionSeenThroughTheMedium) {
 TEST(Analytic, EmissionRisingInADenseMediumSeenFromInside) {
   const int n = 32;
   const double h = 1.0 / 32, sigma = 110;
-  GridSpec density, heat;
-  density.max = heat.max = glm::ivec3(n - 1);
-  density.worldFromIndex = heat.worldFromIndex = glm::scale(glm::dmat4(1.0), glm::dvec3(h));
-  heat.name = "heat";
-  heat.value = [](glm::ivec3 i) { return float(std::max(0, i.x - 15)); };  // linear in x from index 15 on
-  const auto file = writeVdb("emission-ramp.vdb", {density, heat});
+  // Linear in x from index 15 on.
+  const auto file = writeVdb("emission-ramp.vdb", emittingCube(n, h, [](glm::ivec3 i) { return float(std::max(0, i.x - 15)); }));
   const double centre = 0.5 - 0.5 * h;  // index 15.5: e = 0.5 there, rising 1 / h per unit
   const double j0 = 3 * 0.5, j1 = 3 / h, expected = (j0 + j1 / sigma) / sigma;
   for (const char* preset : {"preview", "final"})
     for (Method method : {Method::Afm, Method::Dual}) {
-      Scene scene;
-      scene.method = method;
-      scene.lights.clear();
-      scene.densityScale = sigma;
-      Emission emission;
-      emission.grid = "heat";
-      emission.color = {1, 1, 1};
-      emission.intensity = 3;
-      scene.emission = emission;
-      Camera camera;
-      camera.position = glm::dvec3(centre);
-      camera.forward = {1, 0, 0};
-      camera.fovYDeg = 1;
-      scene.camera = camera;
-      scene.quality = qualityPreset(preset);
-      scene.output.width = scene.output.height = 3;
-      const Image image = renderFile(file, scene);
+      const Image image = renderFile(file, emissionOnly(method, sigma, glm::dvec3(1), glm::dvec3(centre), {1, 0, 0}, preset, 3));
       const double error = std::abs(image.at(1, 1, 0) - expected) / expected;
       std::cout << preset << ", " << methodName(method) << ": the centre pixel " << image.at(1, 1, 0) << " against "
                 << expected << " (" << error << ")\n";
